@@ -133,48 +133,136 @@ def sensors_cost(repeats: int, duration: float) -> None:
 
 
 def peak_memory(seconds: float = 600.0) -> None:
-    """Peak RSS of the whole command for a long run, without and with a recording (targets 150 and 250 MB)."""
+    """Peak RSS of the whole command for a long run, without and with a recording (targets 150 and 250 MB).
+
+    The command runs in a fresh interpreter of its own (``main`` called there), so that interpreter's own
+    peak is the command's and its children's peak is the recording process's (the two are reported apart:
+    ``/usr/bin/time -v`` would give their maximum; their sum bounds what both hold at once).
+    """
     import os
     import subprocess
     import sys
     import tempfile
 
+    code = (
+        "import resource, sys; from smpid_mujoco.cli import main; code = main(sys.argv[1:]); "
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "
+        "resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss); sys.exit(code)"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         for extra, target in (([], 150), (["--rrd", os.path.join(tmp, "a.rrd")], 250)):
-            code = (
-                "import resource, subprocess, sys; "
-                "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); "
-                "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
-            )
-            cmd = [sys.executable, "-m", "smpid_mujoco", "simulate", "--duration", str(seconds)]
-            cmd += ["--out", os.path.join(tmp, "a.npz"), *extra]
+            cmd = ["simulate", "--duration", str(seconds), "--out", os.path.join(tmp, "a.npz"), *extra]
             out = subprocess.run([sys.executable, "-c", code, *cmd], capture_output=True, text=True, check=True)
-            mb = int(out.stdout.split()[-1]) / 1024
-            label = "with --rrd" if extra else "without --rrd"
-            print(f"peak RSS, {seconds:g} s run {label}: {mb:.0f} MB (target <= {target} MB)")
+            own, child = (int(v) / 1024 for v in out.stdout.split()[-2:])
+            if extra:
+                print(
+                    f"peak RSS, {seconds:g} s run with --rrd: the command {own:.0f} MB, its recording process "
+                    f"{child:.0f} MB (both at once at most {own + child:.0f} MB; target <= {target} MB)"
+                )
+            else:
+                print(f"peak RSS, {seconds:g} s run without --rrd: {own:.0f} MB (target <= {target} MB)")
 
 
 def whole_command(repeats: int, seconds: float = 30.0) -> None:
-    """The issue's measure of a recording's cost: the whole command with --rrd against without (pairs)."""
+    """The issue's measure of a recording's cost: the whole command with --rrd against without (pairs),
+    on every core (the recording process takes the second) and pinned to one core."""
     import os
     import subprocess
     import sys
     import tempfile
+
+    def one_core():
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
     with tempfile.TemporaryDirectory() as tmp:
         base = [sys.executable, "-m", "smpid_mujoco", "simulate", "--duration", str(seconds)]
         base += ["--out", os.path.join(tmp, "a.npz")]
-        ratios = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            subprocess.run(base, check=True, stdout=subprocess.DEVNULL)
-            t1 = time.perf_counter()
-            subprocess.run([*base, "--rrd", os.path.join(tmp, "a.rrd")], check=True, stdout=subprocess.DEVNULL)
-            ratios.append((time.perf_counter() - t1) / (t1 - t0))
-    print(
-        f"whole command, {seconds:g} s run: with --rrd {statistics.median(ratios):.2f} x without "
-        f"(median of {repeats} pairs, {min(ratios):.2f}-{max(ratios):.2f}; target <= 1.1 x)"
-    )
+        rrd = [*base, "--rrd", os.path.join(tmp, "a.rrd")]
+        for label, pin in ((f"{os.cpu_count()} cores", None), ("one core", one_core)):
+            ratios = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                subprocess.run(base, check=True, stdout=subprocess.DEVNULL, preexec_fn=pin)
+                t1 = time.perf_counter()
+                subprocess.run(rrd, check=True, stdout=subprocess.DEVNULL, preexec_fn=pin)
+                ratios.append((time.perf_counter() - t1) / (t1 - t0))
+            print(
+                f"whole command, {seconds:g} s run, {label}: with --rrd {statistics.median(ratios):.2f} x without "
+                f"(median of {repeats} pairs, {min(ratios):.2f}-{max(ratios):.2f}; target <= 1.1 x)"
+            )
+
+
+def streaming(repeats: int, seconds: float = 30.0) -> None:
+    """The live sinks' cost, whole command against the same without a recording: --connect to a running
+    receiver (``rerun --port P --save F``, headless), and --serve up to the moment it says it is serving."""
+    import os
+    import signal
+    import socket
+    import subprocess
+    import sys
+    import tempfile
+
+    def free_port() -> int:
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            return s.getsockname()[1]
+
+    def wait_for(stream, needle: str) -> None:
+        for line in stream:
+            if needle in line:
+                return
+        raise RuntimeError(f"{needle!r} never appeared")
+
+    def interruptible():  # a shell's background job ignores SIGINT, and its children would inherit that
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+    rerun = os.path.join(os.path.dirname(sys.executable), "rerun")
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    with tempfile.TemporaryDirectory() as tmp:
+        base = [sys.executable, "-m", "smpid_mujoco", "simulate", "--duration", str(seconds)]
+        port = free_port()
+        receiver = subprocess.Popen(
+            [rerun, "--port", str(port), "--save", os.path.join(tmp, "received.rrd")],
+            stderr=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            text=True,
+            env=env,
+            preexec_fn=interruptible,
+        )
+        try:
+            wait_for(receiver.stderr, "Listening for gRPC connections")
+            connect, serve = [], []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                subprocess.run(base, check=True, stdout=subprocess.DEVNULL, env=env)
+                plain = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                url = f"rerun+http://127.0.0.1:{port}/proxy"
+                subprocess.run([*base, "--connect", url], check=True, stdout=subprocess.DEVNULL, env=env)
+                connect.append((time.perf_counter() - t0) / plain)
+                t0 = time.perf_counter()
+                served = subprocess.Popen(
+                    [*base, "--serve", str(free_port())],
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.PIPE,
+                    text=True,
+                    env=env,
+                    preexec_fn=interruptible,
+                )
+                wait_for(served.stderr, "serving the recording at")
+                serve.append((time.perf_counter() - t0) / plain)
+                served.send_signal(signal.SIGINT)
+                served.wait(timeout=60)
+                served.stderr.close()
+        finally:
+            receiver.send_signal(signal.SIGINT)
+            receiver.wait(timeout=60)
+            receiver.stderr.close()
+    for label, ratios in (("--connect to a running receiver", connect), ("--serve, until it serves", serve)):
+        print(
+            f"whole command, {seconds:g} s run, {label}: {statistics.median(ratios):.2f} x without "
+            f"(median of {repeats} pairs, {min(ratios):.2f}-{max(ratios):.2f}; target <= 1.1 x)"
+        )
 
 
 def main() -> None:
@@ -218,6 +306,7 @@ def main() -> None:
     print("targets (issue 12): mujoco/torque closed loop <= 1.25 x bare mj_step, mujoco/rotor <= 1.35 x")
     recording_overhead(args.repeats, args.duration)
     whole_command(args.repeats)
+    streaming(args.repeats)
     sensors_cost(args.repeats, args.duration)
     if not args.no_memory:
         peak_memory()

@@ -18,6 +18,7 @@ import math
 import os
 import signal
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
@@ -212,8 +213,6 @@ def cmd_simulate(args) -> int:
     validate(scenario, inputs)
     plant = make_plant(scenario)  # the heavy imports and MuJoCo's compiler run before any output is reserved
     recording = args.rrd is not None or args.serve is not None or args.connect is not None or args.spawn
-    if recording:
-        from .recording import RerunRecorder  # rerun is imported only when a recording is asked for
     outs = _outputs(
         args,
         (("out", "--out"), ("csv", "--csv"), ("rrd", "--rrd")),
@@ -221,19 +220,23 @@ def cmd_simulate(args) -> int:
     )
     recorder = None
     if recording:
-        recorder = RerunRecorder(
+        from .recorder_process import RecorderProcess  # rerun is imported by the child, never here
+
+        recorder = RecorderProcess(
             rrd=outs.get("rrd"), serve_port=args.serve, bind=args.bind, connect=args.connect, spawn=args.spawn
         )
     try:
-        tr = simulate(scenario, inputs=inputs, plant=plant, recorder=recorder)
+        tr = simulate(scenario, inputs=inputs, plant=plant, recorder=recorder, spill_dir=_spill_dir(outs))
+        if "out" in outs:
+            outs["out"].write(tr.write_npz, binary=True)
+        if "csv" in outs:
+            outs["csv"].write(tr.write_csv, binary=False)
+        if recorder is not None and recorder.url is None:
+            recorder.close()  # it was closing while the files above were written
     except BaseException:
         if recorder is not None:
             recorder.abort()
         raise
-    if "out" in outs:
-        outs["out"].write(tr.write_npz, binary=True)
-    if "csv" in outs:
-        outs["csv"].write(tr.write_csv, binary=False)
     metrics = summary(tr)
     unit = tr.meta["plant"]["input_unit"]
     if args.json:
@@ -266,19 +269,27 @@ def cmd_simulate(args) -> int:
     return code
 
 
+def _spill_dir(outs: dict[str, Output]) -> str:
+    """Where a long run's rows wait for their files: beside the first output file, else the temp directory."""
+    for o in outs.values():
+        if not o.through:
+            return os.path.dirname(o.final)
+    return tempfile.gettempdir()
+
+
 def _diverged_text(d: dict) -> str:
     reason = d["reason"]
     return reason if reason.startswith("the plant failed") else f"run diverged at t = {d['time']:.6g} s: {reason}"
 
 
 def _serve_until_interrupted(recorder) -> None:
-    print(
-        f"{PROG}: serving the recording at {recorder.url} (open it with `rerun --connect {recorder.url}`); "
-        "Ctrl-C to stop",
-        file=sys.stderr,
-        flush=True,
-    )
-    try:
+    try:  # from the announcement on: a Ctrl-C right after it is the expected way to stop
+        print(
+            f"{PROG}: serving the recording at {recorder.url} (open it with `rerun --connect {recorder.url}`); "
+            "Ctrl-C to stop",
+            file=sys.stderr,
+            flush=True,
+        )
         threading.Event().wait()
     except (KeyboardInterrupt, Interrupted):
         pass

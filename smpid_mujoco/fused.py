@@ -67,15 +67,14 @@ def _axis_constants(c: SlidingModePID) -> tuple:
     )
 
 
-def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, recorder, chunk, conditions):
+def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     """loop._loop for the fused case (module docstring): the same rows, the same divergence records."""
-    from .loop import _bound_violation, _failure, _Rows
+    from .loop import _bound_violation, _failure
 
     dt = run.control_period
     max_angle, max_rate = run.max_abs_angle, run.max_abs_rate
     record, pack = rows.buffer.extend, rows.pack
-    every = min(chunk, _Rows.BLOCK) if chunk else _Rows.BLOCK
-    due = every
+    every = due = rows.every
     diverged = None
 
     p = plant
@@ -194,7 +193,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, recorder, chun
             u_tail, u_main = iy * v_yaw, ip * v_pitch  # TorqueActuation.apply, the paper's case
             # the row as the readable loop packs it (the gains and E used in the step, MujocoPlant.internal
             # before it), kept only once the step has succeeded
-            mr = -(g_lead * tau1 + g_lag * act.item(a_lag))
+            mr = -(g_lead * tau1 + g_lag * act[a_lag])
             packed = pack(
                 t, yaw, pitch, yaw_rate, pitch_rate, ry, rp, ry_d, rp_d, u_tail, u_main, v_yaw, v_pitch, y_s, p_s,
                 y_kp, y_kd, y_ki, p_kp, p_kd, p_ki, y_E, p_E, y_lm, p_lm, 0.0, 0.0, tau2, tau1, mr,
@@ -268,17 +267,14 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, recorder, chun
             step(m_, d_, nstep)
             if warnings:
                 p._check_warnings()
-            yaw_acc = qacc.item(vy)
+            yaw_acc = qacc[vy]
         except fail as exc:  # MuJoCo's warnings; math domain errors
             diverged = _failure(t, n, f"the plant failed at t = {t:.6g} s: {exc}")
             break
         record(packed)
         if n + 1 == due:
-            rows.flush()
+            rows.block_done()
             due += every
-            if chunk and rows.moved - rows.sent >= chunk:
-                recorder.chunk(rows.columns(rows.sent), rows.sent)
-                rows.sent = rows.moved
 
     # the objects keep the state the readable loop would have left
     cy.kp, cy.kd, cy.ki, cy.E, cy.ref_integral, cy.lm = y_kp, y_kd, y_ki, y_E, y_ri, y_lm

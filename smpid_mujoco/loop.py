@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 import os
-import struct
 from typing import Protocol
 
 import numpy as np
@@ -34,6 +33,7 @@ from .errors import InputError
 from .inputs import InputSequence, read_inputs
 from .plants import AnalyticPlant, Plant, PlantFailure, SecondOrderPlant
 from .reference import AxisReference
+from .rows import Rows
 from .schema import INPUT_UNITS, Scenario
 from .trajectory import POLICY_COLUMNS, Trajectory, column_names, column_units
 
@@ -183,67 +183,6 @@ class Recorder(Protocol):
     def finish(self, trajectory: Trajectory) -> None: ...
 
 
-# In the ideal loop (no sensors, delay or disturbance) the condition columns are, by definition, other
-# columns or zero: they are not packed per step but aliased at the end (read-only views).
-IDEAL_ALIASES = {
-    "yaw_meas": "yaw",
-    "pitch_meas": "pitch",
-    "yaw_rate_est": "yaw_rate",
-    "pitch_rate_est": "pitch_rate",
-    "u_tail_cmd": "u_tail",
-    "u_main_cmd": "u_main",
-}
-
-
-class _Rows:
-    """A run's rows: packed as doubles into a small buffer (cheaper per step than any numpy write), moved
-    every BLOCK rows into one column-major table, so that a long run holds one copy of its rows, not three.
-
-    ``packed`` are the names in a packed row; ``names`` the trajectory's columns, in order: those not packed
-    are IDEAL_ALIASES (views of a packed column) or a disturbance column (zeros, allocated lazily).
-    """
-
-    BLOCK = 4096
-
-    def __init__(self, names: tuple[str, ...], packed: tuple[str, ...], capacity: int):
-        self.names, self.packed = names, packed
-        self._index = {n: j for j, n in enumerate(packed)}
-        self.table = np.empty((len(packed), max(capacity, 1)))
-        self.buffer = bytearray()
-        self.moved = 0  # rows in the table
-        self.sent = 0  # rows a recorder has had
-        self.pack = struct.Struct(f"{len(packed)}d").pack
-
-    def flush(self) -> None:
-        if not self.buffer:
-            return
-        block = np.frombuffer(self.buffer, dtype=float).reshape(-1, len(self.packed))
-        m = len(block)
-        self.table[:, self.moved : self.moved + m] = block.T
-        self.moved += m
-        del block  # the buffer can be resized only once no view of it is left
-        del self.buffer[:]
-
-    def columns(self, start: int = 0, stop: int | None = None) -> dict[str, np.ndarray]:
-        """Rows start..stop of every column (after flush); the table's rows are contiguous views."""
-        stop = self.moved if stop is None else stop
-        out, zeros = {}, None
-        for name in self.names:
-            j = self._index.get(name)
-            if j is None:
-                alias = IDEAL_ALIASES.get(name)
-                if alias is not None:
-                    view = self.table[self._index[alias], start:stop].view()
-                else:  # a disturbance column of the ideal loop
-                    zeros = np.zeros(stop - start) if zeros is None else zeros
-                    view = zeros.view()
-                view.flags.writeable = False
-                out[name] = view
-            else:
-                out[name] = self.table[j, start:stop]
-        return out
-
-
 def validate(scenario: Scenario, inputs: InputSequence | None = None) -> Scenario:
     """The scenario re-checked field by field (a hand-built one too), and the inputs against its actuation."""
     if not isinstance(scenario, Scenario):
@@ -286,10 +225,10 @@ def _failure(t: float, n: int, reason: str, state=None) -> dict:
     return {"time": t, "step": n, "reason": reason, "state": state}
 
 
-def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, recorder, chunk, conditions):
+def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     """The readable loop: observe, check the bounds, reference, policy (conditions between), step, record.
 
-    Returns the divergence record, or None. ``rows.sent`` is how many rows the recorder has had.
+    Returns the divergence record, or None.
     """
     sensors, delay, disturbance = conditions
     ideal = sensors is None and delay is None and disturbance is None
@@ -297,9 +236,7 @@ def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, recorder, chunk
     max_angle, max_rate = run.max_abs_angle, run.max_abs_rate
     record, pack = rows.buffer.extend, rows.pack
     observe, internal, step = plant.observe, plant.internal, plant.step
-    # rows are moved into the table every BLOCK steps, and at every recorder chunk
-    every = min(chunk, _Rows.BLOCK) if chunk else _Rows.BLOCK
-    due = every
+    every = due = rows.every  # rows.block_done: into the table, to the recorder, to the spill file
     diverged = None
     for n in range(n_steps + 1):
         t = n * dt
@@ -340,17 +277,14 @@ def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, recorder, chunk
             # this step's inputs were never applied: the row is not kept
             diverged = _failure(t, n, f"the plant failed at t = {t:.6g} s: {exc}")
             break
-        if ideal:  # the condition columns of the ideal loop are aliases (IDEAL_ALIASES), not packed
+        if ideal:  # the condition columns of the ideal loop are aliases (rows.IDEAL_ALIASES), not packed
             record(pack(t, yaw, pitch, yaw_rate, pitch_rate, ry, rp, ry_d, rp_d, *out, *inner))
         else:
             row = (t, yaw, pitch, yaw_rate, pitch_rate, ry, rp, ry_d, rp_d, u_tail, u_main, *out[2:], *seen)
             record(pack(*row, *moments, out[0], out[1], *inner))
         if n + 1 == due:
-            rows.flush()
+            rows.block_done()
             due += every
-            if chunk and rows.moved - rows.sent >= chunk:
-                recorder.chunk(rows.columns(rows.sent), rows.sent)
-                rows.sent = rows.moved
     return diverged
 
 
@@ -361,6 +295,7 @@ def simulate(
     plant: Plant | None = None,
     recorder: Recorder | None = None,
     fuse: bool = True,
+    spill_dir: str | os.PathLike | None = None,
 ) -> Trajectory:
     """Run ``scenario`` (closed loop, or open loop on ``inputs``: an InputSequence or a CSV path).
 
@@ -368,6 +303,9 @@ def simulate(
     the rows in chunks as the run goes (or all at the end) and the finished trajectory;
     without one nothing is logged. ``fuse=False`` runs the readable loop where the fused one
     (smpid_mujoco.fused) would run: the same arrays, bit for bit (tests/test_fused.py).
+    With ``spill_dir`` a long run keeps at most rows.SPILL_ROWS rows in memory: the rest go to an
+    unnamed temporary file in that directory, and the trajectory's columns are read back from it
+    one at a time (rows.SpilledColumns; the same values).
     """
     if isinstance(inputs, str | os.PathLike):
         inputs = read_inputs(inputs)
@@ -391,8 +329,8 @@ def simulate(
     ideal = sensors is None and delay is None and disturbance is None
 
     packed = column_names(plant.internal_names, conditions=not ideal)
-    rows = _Rows(names, packed, n_steps)
     chunk = recorder.chunk_steps if recorder is not None else None
+    rows = Rows(names, packed, n_steps, recorder=recorder, chunk=chunk, spill_dir=spill_dir)
     if recorder is not None:
         recorder.start(scenario, plant, names)
     fused = None
@@ -402,12 +340,9 @@ def simulate(
         fused = fused_loop(plant, policy)
     run_rows = fused if fused is not None else _loop
     diverged = (
-        run_rows(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, recorder, chunk, (sensors, delay, disturbance))
-        or diverged
+        run_rows(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, (sensors, delay, disturbance)) or diverged
     )
-    sent = rows.sent
-    rows.flush()
-    arrays = rows.columns()
+    arrays = rows.finish()  # the recorder has had every row
     meta = {
         "package": "smpid-mujoco",
         "version": __version__,
@@ -423,6 +358,5 @@ def simulate(
     }
     trajectory = Trajectory(arrays, meta)
     if recorder is not None:
-        recorder.chunk({k: v[sent:] for k, v in arrays.items()}, sent)
         recorder.finish(trajectory)
     return trajectory

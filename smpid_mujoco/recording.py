@@ -29,13 +29,10 @@ from __future__ import annotations
 
 import contextlib
 import os
-import shutil
 import signal
-import socket
-import sys
+import tempfile
 import threading
 from dataclasses import dataclass
-from urllib.parse import urlparse
 
 import mujoco
 import numpy as np
@@ -43,11 +40,12 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from .config import to_toml
-from .errors import InputError, OutputError
+from .errors import OutputError
 from .model import compile_model
 from .outputs import Output
 from .params import TRMSParams
 from .rotor import moment_curve
+from .sinks import check_sinks, serve_url
 
 THRUST_ARROW_SCALE = 0.1  # m of arrow per N of thrust
 POSE_RATE = 100.0  # Hz: the 3D machine's poses and thrust arrows are logged at least this often (a viewer's rate)
@@ -286,60 +284,6 @@ def blueprint(conditions: frozenset[str] = frozenset()) -> rrb.Blueprint:
     )
 
 
-def display_available() -> bool:
-    if sys.platform in ("darwin", "win32"):
-        return True
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-
-
-def _find_viewer() -> str:
-    """The `rerun` viewer executable; the one beside this Python (a venv's bin) is put on PATH for spawn."""
-    here = os.path.join(os.path.dirname(sys.executable), "rerun")
-    found = shutil.which("rerun")
-    if found is None and os.access(here, os.X_OK):
-        os.environ["PATH"] = os.path.dirname(here) + os.pathsep + os.environ.get("PATH", "")
-        found = here
-    if found is None:
-        raise InputError(
-            "--spawn",
-            "no Rerun viewer executable (rerun) on PATH or beside this Python; "
-            "write the recording with --rrd FILE instead",
-        )
-    return found
-
-
-def check_viewer_reachable(url: str) -> None:
-    """InputError unless something listens at the URL's host and port (Rerun would drop data silently)."""
-    try:
-        parsed = urlparse(url)
-        host, port = parsed.hostname, parsed.port
-    except ValueError as exc:  # a port that is not a number, or out of range
-        raise InputError("--connect", f"{url!r} is not a valid URL ({exc})") from None
-    if parsed.scheme not in ("rerun", "rerun+http", "rerun+https") or not host or not port:
-        raise InputError("--connect", f"expected a URL like rerun+http://127.0.0.1:9876/proxy, got {url!r}")
-    try:
-        with socket.create_connection((host, port), timeout=2.0):
-            pass
-    except OSError as exc:
-        raise InputError(
-            "--connect",
-            f"no Rerun viewer listening at {host}:{port} ({exc.strerror or exc}); "
-            "start one with `rerun`, or write a file with --rrd",
-        ) from None
-
-
-def check_port_free(bind: str, port: int) -> None:
-    """InputError unless a server could listen on ``bind``:``port`` (checked before the run)."""
-    if not 0 < port < 65536:
-        raise InputError("--serve", f"port must be 1-65535, got {port}")
-    try:
-        family = socket.AF_INET6 if ":" in bind else socket.AF_INET
-        with socket.socket(family, socket.SOCK_STREAM) as s:
-            s.bind((bind, port))
-    except OSError as exc:
-        raise InputError("--serve", f"cannot listen on {bind}:{port} ({exc.strerror or exc})") from None
-
-
 @contextlib.contextmanager
 def _uninterrupted():
     """Hold SIGINT, SIGTERM and SIGHUP while rerun builds its objects: a signal raised half-way through a
@@ -355,43 +299,89 @@ def _uninterrupted():
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
-def _open_sinks(rec: rr.RecordingStream, output: Output | None, live: list) -> tuple:
-    """The recording's sinks: the file through a binary stream this module writes, plus the live ones."""
-    stream = rec.binary_stream() if output is not None else None
-    f = output.open(binary=True) if output is not None else None
-    sinks = ([stream] if stream is not None else []) + live
-    return stream, f, sinks
+class _FilePump:
+    """The file sink: Rerun's own file writer writes the encoded stream into a FIFO, and a thread of ours
+    moves the bytes into an Output as they come, so a recording never waits in memory and every write is
+    ours: a full disk or an I/O error is an OutputError, and the old file stays.
 
-
-class _FileDrain:
-    """Moves the encoded bytes of a binary stream into an Output, and puts the file in place at the end.
-
-    Rerun's own file sink reports a failed write only in its log; here every write is
-    ours, so a full disk or an I/O error is an OutputError and the old file stays.
+    (A BinaryStream would hold the whole encoded recording until the end: each read of one ends a segment
+    with its own manifest, and ``rerun rrd verify`` rejects a file of several.) The FIFO's name exists only
+    between its creation and Rerun opening it, with the terminating signals held (_uninterrupted).
+    Use: ``pump = _FilePump(output)``; ``rec.set_sinks(pump.sink, ...)``; ``pump.attached()``; at the end
+    ``rec.disconnect()`` (Rerun closes its end) and :meth:`commit` or :meth:`abort`.
     """
 
-    def __init__(self, output: Output, stream: rr.BinaryStream, f):
-        self.output, self.stream, self.f = output, stream, f
+    def __init__(self, output: Output):
+        self.output, self.error = output, None
+        self.f = output.open(binary=True)
+        self._dir = tempfile.mkdtemp(prefix="smpid-mujoco-rrd-")
+        self._fifo = os.path.join(self._dir, "stream")
+        os.mkfifo(self._fifo, 0o600)
+        self.sink = rr.FileSink(self._fifo)
+        # The reader is there before Rerun opens the FIFO: set_sinks may write more than a pipe holds
+        # (the blueprint) before it returns, and nothing may wait for our reading to begin.
+        self._opened = threading.Event()
+        self._thread = threading.Thread(target=self._pump, name="rrd-file", daemon=True)
+        self._thread.start()
 
-    def drain(self) -> None:
-        # Read once, after the recording is disconnected: each read of a binary stream ends a
-        # segment of its own (with its own manifest), and `rerun rrd verify` rejects a file of several.
-        data = self.stream.read(flush=True)
-        if data:
-            try:
-                self.f.write(data)
-            except OSError as exc:
-                self.abort()
-                raise OutputError(self.output.option, f"cannot write {self.output.path}: {exc.strerror}") from None
+    def attached(self) -> None:
+        """Rerun has opened the FIFO (in set_sinks): its name goes."""
+        if not self._opened.wait(timeout=60.0):
+            self.close_unattached()
+            raise OutputError(self.output.option, "Rerun's file writer never opened its stream")
+        os.unlink(self._fifo)
+        os.rmdir(self._dir)
 
-    def commit(self) -> None:
-        self.drain()
-        self.output.commit(self.f)
-
-    def abort(self) -> None:
+    def close_unattached(self) -> None:
+        """Rerun never opened the FIFO: end the reader, remove the FIFO and the Output's temporary."""
+        with contextlib.suppress(OSError):  # a writer that opens and closes: the waiting reader sees the end
+            os.close(os.open(self._fifo, os.O_WRONLY | os.O_NONBLOCK))
+        self._thread.join(timeout=10.0)
+        with contextlib.suppress(OSError):
+            os.unlink(self._fifo)
+        with contextlib.suppress(OSError):
+            os.rmdir(self._dir)
         with contextlib.suppress(OSError):
             self.f.close()
         self.output.discard()
+
+    def _pump(self) -> None:
+        fd = os.open(self._fifo, os.O_RDONLY)  # waits for the writing end
+        self._opened.set()
+        with os.fdopen(fd, "rb", buffering=0) as pipe:
+            while data := pipe.read(1 << 20):
+                if self.error is None:
+                    try:
+                        self.f.write(data)
+                    except OSError as exc:  # keep draining, so that Rerun's writer never blocks
+                        self.error = exc
+
+    def commit(self) -> None:
+        self._thread.join()
+        if self.error is not None:
+            self.abort()
+            raise OutputError(self.output.option, f"cannot write {self.output.path}: {self.error.strerror}") from None
+        self.output.commit(self.f)
+
+    def abort(self) -> None:
+        self._thread.join(timeout=10.0)
+        with contextlib.suppress(OSError):
+            self.f.close()
+        self.output.discard()
+
+
+def _open_sinks(rec: rr.RecordingStream, output: Output | None, live: list, **blueprint) -> _FilePump | None:
+    """Set the recording's sinks: the file through a _FilePump, plus the live ones. Call with signals held."""
+    pump = _FilePump(output) if output is not None else None
+    try:
+        rec.set_sinks(*([pump.sink] if pump is not None else []), *live, **blueprint)
+    except BaseException:
+        if pump is not None:
+            pump.close_unattached()
+        raise
+    if pump is not None:
+        pump.attached()
+    return pump
 
 
 class RerunRecorder:
@@ -415,26 +405,15 @@ class RerunRecorder:
         live_chunk_steps: int = 250,
         application_id: str = "smpid-mujoco",
     ):
-        if spawn and not display_available():
-            raise InputError(
-                "--spawn",
-                "no display to open a viewer on (DISPLAY and WAYLAND_DISPLAY are unset); "
-                "write the recording with --rrd FILE and open it with `rerun FILE` where there is "
-                "a display, or use --serve and connect a viewer from another machine",
-            )
-        if spawn:
-            _find_viewer()
-        if connect is not None:
-            check_viewer_reachable(connect)
-        if serve_port is not None:
-            check_port_free(bind, serve_port)
-        self.output = rrd if isinstance(rrd, Output) or rrd is None else Output(rrd, "--rrd")
+        check_sinks(spawn=spawn, connect=connect, serve_port=serve_port, bind=bind)
+        # a path, an Output, or an object with Output's open/commit/discard (recorder_process._InheritedFile)
+        self.output = Output(rrd, "--rrd") if isinstance(rrd, str | os.PathLike) else rrd
         self.serve_port, self.bind, self.connect, self.spawn = serve_port, bind, connect, spawn
         self.live = serve_port is not None or connect is not None or spawn
         self.chunk_steps = live_chunk_steps if self.live else None
         self.application_id = application_id
         self.url: str | None = None
-        self._file: _FileDrain | None = None
+        self._file: _FilePump | None = None
         self.rec: rr.RecordingStream | None = None
 
     # ---- the recorder interface the loop sees ----
@@ -444,17 +423,13 @@ class RerunRecorder:
             live = []
             if self.serve_port is not None:
                 live.append(rr.GrpcServerSink(bind_ip=self.bind, port=self.serve_port))
-                host = "127.0.0.1" if self.bind in ("0.0.0.0", "::") else self.bind
-                self.url = f"rerun+http://{host}:{self.serve_port}/proxy"
+                self.url = serve_url(self.bind, self.serve_port)
             if self.connect is not None:
                 live.append(rr.GrpcSink(self.connect))
             if self.spawn:
                 rr.spawn(connect=False)
                 live.append(rr.GrpcSink())
-            stream, f, sinks = _open_sinks(rec, self.output, live)
-            if stream is not None:
-                self._file = _FileDrain(self.output, stream, f)
-            rec.set_sinks(*sinks, default_blueprint=blueprint(conditions_of(scenario)))
+            self._file = _open_sinks(rec, self.output, live, default_blueprint=blueprint(conditions_of(scenario)))
         rec.send_recording_name(f"{scenario.name} ({plant.name}, {scenario.plant.actuation})")
         rec.send_property(
             "run",
@@ -574,9 +549,7 @@ def record_comparison(path: str | Output, comparison, scenario) -> None:
     output = path if isinstance(path, Output) else Output(path, "--rrd")
     with _uninterrupted():
         rec = rr.RecordingStream("smpid-mujoco-compare")  # a fresh random recording id
-        stream, f, sinks = _open_sinks(rec, output, [])
-        drain = _FileDrain(output, stream, f)
-        rec.set_sinks(*sinks)
+        drain = _open_sinks(rec, output, [])
     rec.send_recording_name(f"compare {scenario.name}")
     model = drawing_model(scenario.params)
     colors = [_BLUE, _ORANGE, _GREEN, _RED, _PURPLE, _BROWN]

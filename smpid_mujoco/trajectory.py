@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import csv
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -113,7 +114,8 @@ class Trajectory:
         return self.arrays[name]
 
     def __len__(self) -> int:
-        return len(self.arrays["t"])
+        n_rows = getattr(self.arrays, "n_rows", None)  # a spilled run's columns (rows.SpilledColumns)
+        return n_rows if n_rows is not None else len(self.arrays["t"])
 
     @property
     def diverged(self) -> dict | None:
@@ -124,16 +126,27 @@ class Trajectory:
         return json.dumps(json_safe(self.meta), allow_nan=False)
 
     def write_npz(self, f) -> None:
-        """Arrays plus ``meta`` (a JSON string), as an uncompressed .npz, into a binary file."""
-        np.savez(f, **self.arrays, meta=np.array(self.meta_json()))
+        """Arrays plus ``meta`` (a JSON string), as an uncompressed .npz, into a binary file.
 
-    def write_csv(self, f) -> None:
-        """Arrays as CSV with a header row (meta stays in the npz), into a text file."""
+        What ``numpy.savez`` writes, one array at a time: a spilled run's columns are read one by one.
+        """
+        with zipfile.ZipFile(f, mode="w", compression=zipfile.ZIP_STORED, allowZip64=True) as z:
+            for name in [*self.arrays, "meta"]:
+                value = np.array(self.meta_json()) if name == "meta" else self.arrays[name]
+                with z.open(f"{name}.npy", mode="w", force_zip64=True) as entry:
+                    np.lib.format.write_array(entry, np.asanyarray(value), allow_pickle=False)
+
+    def write_csv(self, f, block: int = 65536) -> None:
+        """Arrays as CSV with a header row (meta stays in the npz), into a text file; ``block`` rows at a time."""
         names = list(self.arrays)
+        rows = getattr(self.arrays, "rows", None)  # a spilled run reads only the rows asked for
         w = csv.writer(f, lineterminator="\n")
         w.writerow(names)
-        for row in zip(*(self.arrays[n].tolist() for n in names)):
-            w.writerow([repr(v) for v in row])
+        for start in range(0, len(self), block):
+            stop = start + block
+            part = rows(start, min(stop, len(self))) if rows else {n: self.arrays[n][start:stop] for n in names}
+            for row in zip(*(part[n].tolist() for n in names)):
+                w.writerow([repr(v) for v in row])
 
     def save_npz(self, path: str | Path | Output) -> None:
         out = path if isinstance(path, Output) else Output(str(path), "path")

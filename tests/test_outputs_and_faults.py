@@ -297,3 +297,68 @@ def test_serve_port_out_of_range(in_tmp):
     code, _, err = run_cli("simulate", "--serve", "70000")
     assert code == 2
     one_line_error(err, "--serve: port must be 1-65535, got 70000")
+
+
+# ---- the recording process (smpid_mujoco.recorder_process): its death and its parent's ----
+def _recording_processes(pid: int) -> list[int]:
+    """The children of ``pid`` that hold the recording's temporary open (not a short-lived helper process)."""
+    kids = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{task}/children") as f:
+            kids += [int(k) for k in f.read().split()]
+    found = []
+    for kid in kids:
+        try:
+            links = [os.readlink(f"/proc/{kid}/fd/{fd}") for fd in os.listdir(f"/proc/{kid}/fd")]
+        except OSError:  # gone meanwhile
+            continue
+        if any(link.endswith(".part") for link in links):
+            found.append(kid)
+    return found
+
+
+def _long_run_with_its_recording_process(in_tmp):
+    """A 600 s run writing run.rrd over an earlier file, once its recording process exists: (proc, child)."""
+    (in_tmp / "run.rrd").write_bytes(b"the earlier recording")
+    args = [sys.executable, "-m", "smpid_mujoco", "simulate", "--duration", "600", "--rrd", "run.rrd"]
+    proc = subprocess.Popen(args, cwd=in_tmp, env=ENV, stderr=subprocess.PIPE, text=True, **INTERRUPTIBLE)
+    for _ in range(30_000):  # bounded: at most about 5 minutes of 10 ms waits on the process
+        kids = _recording_processes(proc.pid)
+        if kids:
+            return proc, kids[0]
+        try:
+            proc.wait(timeout=0.01)
+            raise AssertionError(f"exited before recording: {proc.stderr.read()}")
+        except subprocess.TimeoutExpired:
+            pass
+    proc.kill()
+    raise AssertionError("no recording process was started")
+
+
+def test_a_recording_process_killed_mid_run_is_exit_4_and_the_old_file_stays(in_tmp):
+    proc, child = _long_run_with_its_recording_process(in_tmp)
+    os.kill(child, signal.SIGKILL)
+    code = proc.wait(timeout=120)
+    err = proc.stderr.read()
+    proc.stderr.close()
+    assert code == 4, err
+    one_line_error(err, "--rrd: the recording process ended early (killed by SIGKILL); no recording was written")
+    assert os.listdir(in_tmp) == ["run.rrd"] and (in_tmp / "run.rrd").read_bytes() == b"the earlier recording"
+
+
+def test_a_recording_process_ends_by_itself_when_its_parent_is_killed(in_tmp):
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(36, 1, 0, 0, 0) != 0:  # PR_SET_CHILD_SUBREAPER: the orphan is ours to wait for
+        pytest.skip("cannot become a child subreaper here")
+    try:
+        proc, child = _long_run_with_its_recording_process(in_tmp)
+        proc.kill()
+        proc.wait(timeout=120)
+        proc.stderr.close()
+        done = threading.Event()
+        threading.Thread(target=lambda: (os.waitpid(child, 0), done.set()), daemon=True).start()
+        assert done.wait(timeout=120), "the recording process outlived its parent"
+    finally:
+        libc.prctl(36, 0, 0, 0, 0)

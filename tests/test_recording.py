@@ -53,7 +53,8 @@ def column(batches, name):
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     d = tmp_path_factory.mktemp("rec")
-    r = cli("simulate", "--duration", "2", "--rrd", str(d / "run.rrd"), "--out", str(d / "run.npz"))
+    # 20 s: more rows than a run holds in memory (rows.SPILL_ROWS), so the recorder gets them in two blocks
+    r = cli("simulate", "--duration", "20", "--rrd", str(d / "run.rrd"), "--out", str(d / "run.npz"))
     assert r.returncode == 0, r.stderr
     return d / "run.rrd", Trajectory.load_npz(d / "run.npz"), read(d / "run.rrd")
 

@@ -121,9 +121,12 @@ class MujocoPlant:
         self._curves = (params.a1, params.b1, params.a2, params.b2)
         self._g1, self._g2 = params.main_motor_gain, params.tail_motor_gain
         self._kgy = params.Kgy
-        d = self.data  # views kept for the hot path; MjData owns the memory for its lifetime
-        self._qpos, self._qvel, self._qacc = d.qpos, d.qvel, d.qacc
-        self._ctrl, self._act, self._qfrc = d.ctrl, d.act, d.qfrc_applied
+        # Views kept for the hot path (MjData owns the memory for its lifetime): memoryviews, whose item
+        # get and set cost a third of a numpy array's (22 against 56 ns), for the arrays read or written
+        # an element at a time.
+        d = self.data
+        self._qpos, self._qvel, self._qacc = d.qpos, d.qvel, memoryview(d.qacc)
+        self._ctrl, self._act, self._qfrc = memoryview(d.ctrl), memoryview(d.act), memoryview(d.qfrc_applied)
         self._smooth = friction == "smooth"
         self._nstep_for: dict[float, tuple[int, float, float, float, float]] = {}
         self._tau1 = self._tau2 = 0.0  # torque mode: rotor values implied by the last command
@@ -197,7 +200,7 @@ class MujocoPlant:
         self._seen = None  # a new state
         if _WARNINGS:
             self._check_warnings()
-        self._yaw_acc = self._qacc.item(vyaw)
+        self._yaw_acc = self._qacc[vyaw]
 
     def disturb(self, yaw_moment: float, pitch_moment: float) -> None:
         self._d_yaw, self._d_pitch = yaw_moment, pitch_moment
