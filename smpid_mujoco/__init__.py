@@ -8,6 +8,7 @@ The Python API (the command line is a thin layer over it)::
     trajectory = sm.simulate(scenario)            # closed loop; inputs=CSV or InputSequence: open loop
     table = sm.metrics(trajectory)                # {"yaw": {...}, "pitch": {...}}
     model = sm.compile_model(scenario.params)     # the mujoco.MjModel of the TRMS
+    result = sm.sweep("campaign.toml", "out/")    # a campaign: cases.parquet, summary.md, ... in out/
 
 Bad input raises :class:`InputError` naming the field; a diverging run returns its
 rows with ``trajectory.diverged`` saying when and why. Loading a scenario and
@@ -41,6 +42,8 @@ _API = {
     "read_inputs": ("inputs", "read_inputs"),
     "InputError": ("errors", "InputError"),
     "TRMSParams": ("params", "TRMSParams"),
+    "sweep": ("campaign", "sweep"),
+    "load_campaign": ("campaign", "load_campaign"),
 }
 
 __all__ = ["__version__", *_API]

@@ -172,6 +172,14 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("models", help="the TRMS models and their characteristics, computed from their equations")
     m.add_argument("--json", action="store_true", help="print JSON (RFC 8259) instead of the table")
 
+    w = sub.add_parser("sweep", help="a campaign: many runs under drawn uncertainty, crossed with a grid")
+    w.add_argument("campaign", metavar="CAMPAIGN.toml", help="the campaign file (README, 'Campaigns')")
+    w.add_argument("--out", required=True, metavar="DIR", help="the directory of its results (resumed if it exists)")
+    w.add_argument("--engine", default="local", help="local (a process per core, default), serial, or dask")
+    w.add_argument("--workers", type=int, metavar="N", help="worker processes (default: one per core)")
+    w.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
+    w.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
+
     sc = sub.add_parser("scenarios", help="list the built-in scenarios, or print one as TOML")
     sc.add_argument("--show", metavar="NAME|FILE.toml", help="print this scenario, fully resolved, as TOML")
     return p
@@ -400,6 +408,28 @@ def _report_comparison(args, outs, result, scenario, compared: str) -> int:
     return EXIT_DIVERGED if failed else 0
 
 
+def cmd_sweep(args) -> int:
+    from .campaign import sweep
+
+    result = sweep(
+        args.campaign,
+        args.out,
+        engine_name=args.engine,
+        workers=args.workers,
+        address=args.address,
+        quiet=args.quiet,
+    )
+    if not args.quiet:
+        for e in result.summary:
+            lo, hi = e["success_interval"]
+            print(
+                f"{e['label']}: {e['successes']}/{e['runs']} succeeded, {100 * e['success_rate']:.1f} % "
+                f"(95 % CI {100 * lo:.1f}-{100 * hi:.1f}), {e['diverged']} diverged"
+            )
+        print(f"results in {result.out}: cases.parquet, summary.md, summary.png, worst.rrd")
+    return 0
+
+
 def cmd_scenarios(args) -> int:
     if args.show:
         print(to_toml(load(args.show, option="--show")))
@@ -451,6 +481,8 @@ def main(argv: list[str] | None = None) -> int:
                 return cmd_compare(args)
             if args.command == "models":
                 return cmd_models(args)
+            if args.command == "sweep":
+                return cmd_sweep(args)
             return cmd_scenarios(args)
         except InputError as exc:
             print(f"{PROG}: error: {exc}", file=sys.stderr)

@@ -275,6 +275,31 @@ def _toml_value(v: Any) -> str:
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
 
 
+def _toml_key(k: str) -> str:
+    return k if k and all(c.isalnum() or c in "_-" for c in k) else json.dumps(k)
+
+
+def dict_to_toml(data: dict, prefix: str = "") -> str:
+    """A plain dict as TOML (tomllib reads it back equal): a dict of plain values is an inline table,
+    a dict holding dicts a [table]."""
+
+    def inline(v: Any) -> str:
+        if isinstance(v, dict):
+            return "{" + ", ".join(f"{_toml_key(k)} = {inline(x)}" for k, x in v.items()) + "}"
+        if isinstance(v, list | tuple):
+            return "[" + ", ".join(inline(x) for x in v) + "]"
+        return _toml_value(v)
+
+    lines, tables = [], []
+    for k, v in data.items():
+        if isinstance(v, dict) and any(isinstance(x, dict) for x in v.values()):
+            name = f"{prefix}.{_toml_key(k)}" if prefix else _toml_key(k)
+            tables.append(f"\n[{name}]\n" + dict_to_toml(v, name))
+        else:
+            lines.append(f"{_toml_key(k)} = {inline(v)}")
+    return "\n".join(lines) + ("\n" if lines else "") + "".join(tables)
+
+
 def to_toml(obj: Any, prefix: str = "") -> str:
     """A dataclass tree as TOML: plain fields first, each with its unit and meaning as a comment."""
     plain, tables = [], []

@@ -234,7 +234,11 @@ def drawing_model(params) -> mujoco.MjModel:
     """The machine to draw: models/trms.xml with the standard parameter set, or its lever arms for another model."""
     if isinstance(params, TRMSParams):
         return compile_model(params)
-    return compile_model(TRMSParams(l_m=params.l_m, l_t=params.l_t))
+    from .trms import MODELS
+
+    model = next(m for m in MODELS.values() if isinstance(params, m.params_class))
+    l_m, l_t = model.lever_arms(params)
+    return compile_model(TRMSParams(l_m=l_m, l_t=l_t))
 
 
 def thrusts(arrays: dict[str, np.ndarray], meta_plant: dict, params) -> tuple[np.ndarray, np.ndarray] | None:

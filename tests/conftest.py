@@ -50,3 +50,36 @@ def _interruptible() -> None:
 
 
 INTERRUPTIBLE = {"preexec_fn": _interruptible}
+
+
+def wait_until(proc, ready, what: str):
+    """Poll ``ready()`` while ``proc`` runs, waiting on the process itself between polls (no sleeping);
+    bounded at about 5 minutes. Returns what ``ready()`` returned; fails if the process ends first."""
+    import subprocess
+
+    for _ in range(30_000):
+        found = ready()
+        if found:
+            return found
+        try:
+            proc.wait(timeout=0.01)
+            raise AssertionError(f"ended before {what}: {proc.stderr.read() if proc.stderr else ''}")
+        except subprocess.TimeoutExpired:
+            pass
+    proc.kill()
+    raise AssertionError(f"never {what}")
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for_line(stream, needle: str) -> str:
+    for line in stream:  # blocks until the process writes; no sleeping
+        if needle in line:
+            return line
+    raise AssertionError(f"{needle!r} never appeared")

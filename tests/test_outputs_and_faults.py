@@ -16,7 +16,7 @@ import threading
 
 import numpy as np
 import pytest
-from conftest import INTERRUPTIBLE, one_line_error, run_cli
+from conftest import INTERRUPTIBLE, one_line_error, run_cli, wait_until
 
 from smpid_mujoco.trajectory import Trajectory
 
@@ -322,17 +322,8 @@ def _long_run_with_its_recording_process(in_tmp):
     (in_tmp / "run.rrd").write_bytes(b"the earlier recording")
     args = [sys.executable, "-m", "smpid_mujoco", "simulate", "--duration", "600", "--rrd", "run.rrd"]
     proc = subprocess.Popen(args, cwd=in_tmp, env=ENV, stderr=subprocess.PIPE, text=True, **INTERRUPTIBLE)
-    for _ in range(30_000):  # bounded: at most about 5 minutes of 10 ms waits on the process
-        kids = _recording_processes(proc.pid)
-        if kids:
-            return proc, kids[0]
-        try:
-            proc.wait(timeout=0.01)
-            raise AssertionError(f"exited before recording: {proc.stderr.read()}")
-        except subprocess.TimeoutExpired:
-            pass
-    proc.kill()
-    raise AssertionError("no recording process was started")
+    kids = wait_until(proc, lambda: _recording_processes(proc.pid), "a recording process was started")
+    return proc, kids[0]
 
 
 def test_a_recording_process_killed_mid_run_is_exit_4_and_the_old_file_stays(in_tmp):

@@ -71,7 +71,7 @@ def value_for(draw, meta):
     high = meta["le"]
     return draw(
         st.one_of(
-            st.floats(low, high),
+            st.floats(float(low), float(high)),  # an integer bound (2**63 - 1) as the nearest float
             st.floats(allow_nan=True, allow_infinity=True),
             st.integers(-(10**400), 10**400),
             st.sampled_from([0, 0.0, -1.0, 1e-320, -1e-320, 1e308, low, high, 2 * high + 1]),

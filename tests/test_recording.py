@@ -10,7 +10,7 @@ from collections import defaultdict
 import mujoco
 import numpy as np
 import pytest
-from conftest import INTERRUPTIBLE
+from conftest import INTERRUPTIBLE, free_port, wait_for_line
 from rerun.chunk import RrdReader
 
 from smpid_mujoco.params import TRMSParams
@@ -164,24 +164,9 @@ def test_connect_with_no_viewer_listening_is_refused_before_running(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _wait_for_line(stream, needle: str) -> str:
-    for line in stream:  # blocks until the process writes; no sleeping
-        if needle in line:
-            return line
-    raise AssertionError(f"{needle!r} never appeared")
-
-
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")  # the receiver is stopped by a signal
 def test_connect_streams_every_row_to_a_running_viewer(tmp_path):
-    port = _free_port()
+    port = free_port()
     saved = tmp_path / "received.rrd"
     receiver = subprocess.Popen(
         [RERUN, "--port", str(port), "--save", str(saved)],
@@ -192,7 +177,7 @@ def test_connect_streams_every_row_to_a_running_viewer(tmp_path):
         **INTERRUPTIBLE,
     )
     try:
-        _wait_for_line(receiver.stderr, "Listening for gRPC connections")
+        wait_for_line(receiver.stderr, "Listening for gRPC connections")
         r = cli("simulate", "--duration", "1", "--connect", f"rerun+http://127.0.0.1:{port}/proxy")
         assert r.returncode == 0, r.stderr
     finally:
@@ -203,7 +188,7 @@ def test_connect_streams_every_row_to_a_running_viewer(tmp_path):
 
 
 def test_serve_streams_live_and_still_writes_the_file(tmp_path):
-    port = _free_port()
+    port = free_port()
     rrd = tmp_path / "served.rrd"
     proc = subprocess.Popen(
         [sys.executable, "-m", "smpid_mujoco", "simulate", "--duration", "1", "--serve", str(port), "--rrd", str(rrd)],
@@ -214,7 +199,7 @@ def test_serve_streams_live_and_still_writes_the_file(tmp_path):
         **INTERRUPTIBLE,
     )
     try:
-        line = _wait_for_line(proc.stderr, "serving the recording at")
+        line = wait_for_line(proc.stderr, "serving the recording at")
         assert f"rerun+http://127.0.0.1:{port}/proxy" in line
     finally:
         proc.send_signal(signal.SIGINT)
@@ -306,3 +291,20 @@ def test_a_run_under_real_machine_conditions_shows_measured_beside_true_and_the_
     plain = read(tmp_path / "i.rrd")
     assert "/yaw/disturbance" not in plain  # the ideal loop's recording carries nothing of the conditions
     assert len(plain["/yaw/angle"]["static"][0].column("SeriesLines:names").to_pylist()[0]) == 2
+
+
+@pytest.mark.parametrize("model", ["rotondo2013", "tastemirov2017"])
+def test_an_identified_model_on_the_analytic_plant_is_drawn_with_its_own_lever_arms(tmp_path, model):
+    from smpid_mujoco.recording import drawing_model
+    from smpid_mujoco.scenarios import load
+    from smpid_mujoco.trms import MODELS
+
+    path = tmp_path / "m.rrd"
+    r = cli("simulate", "--scenario", "trms-rotor-models", "--plant", "analytic", "--set", f'plant.model="{model}"',
+            "--duration", "0.2", "--rrd", str(path))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "/trms/tower/yaw_link/beam" in read(path)
+    params = load("trms-rotor-models", [{"plant": {"model": model}}]).params
+    m = drawing_model(params)
+    main, tail = (float(np.linalg.norm(m.site(s).pos)) for s in ("main_rotor", "tail_rotor"))
+    assert (main, tail) == pytest.approx(MODELS[model].lever_arms(params), abs=1e-12)

@@ -49,6 +49,8 @@ class Model:
     voltages_for: Callable[[object, float, float], tuple[float, float]] | None = None  # (p, m_tail, m_main) -> V
     thrusts: Callable[[object, float, float], tuple[float, float]] | None = None  # (p, tail, main rotor) -> N
     rotor_unit: str = ""  # the unit of the rotor states, where the model has one ("" -> "<name> rotor unit")
+    # params -> (main, tail) thrust lever arms [m]: where the machine is drawn with its rotors
+    lever_arms: Callable[[object], tuple[float, float]] = lambda p: (p.l_m, p.l_t)
 
     @property
     def rotor_state_unit(self) -> str:

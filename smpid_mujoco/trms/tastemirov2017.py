@@ -212,4 +212,5 @@ TASTEMIROV2017 = Model(
     voltages_for=voltages_for,
     thrusts=thrusts,
     rotor_unit="rad/s",
+    lever_arms=lambda p: (p.lm, p.lt),
 )

@@ -1,0 +1,114 @@
+"""Where a campaign's runs execute; each engine yields finished shards, in any order, as (index, rows).
+
+- ``serial``: this process, one run after another (tests, debugging).
+- ``local``: a pool of worker processes, one per core; work goes out in small tasks (TASK_RUNS runs) so the
+  progress bar moves, and comes back into whole shards here.
+- ``dask``: a Dask cluster, one task per shard; ``address=None`` starts a local cluster (one worker process
+  per core, one thread each, on 127.0.0.1), else the scheduler at ``address`` is used (started with
+  ``dask scheduler`` / ``dask worker`` on any number of machines, each with this package installed).
+
+The rows are the same on every engine: a run depends only on (campaign, run index).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+from ..errors import InputError
+from .run import run_rows, run_shard
+from .spec import Campaign
+
+ENGINES = ("local", "serial", "dask")
+TASK_RUNS = 8
+
+
+def _bounds(campaign: Campaign, shard: int) -> range:
+    start = shard * campaign.shard_size
+    return range(start, min(start + campaign.shard_size, campaign.runs))
+
+
+def serial(campaign: Campaign, shards: list[int], progress: Callable[[int], None], **_) -> Iterator:
+    for j in shards:
+        rows = []
+        for k in _bounds(campaign, j):
+            rows += run_rows(campaign, range(k, k + 1))
+            progress(1)
+        yield j, rows
+
+
+def local(campaign: Campaign, shards: list[int], progress: Callable[[int], None], workers: int | None = None, **_):
+    workers = workers or os.cpu_count() or 1
+    tasks = []  # (shard, first run, runs)
+    for j in shards:
+        r = _bounds(campaign, j)
+        tasks += [(j, range(a, min(a + TASK_RUNS, r.stop))) for a in range(r.start, r.stop, TASK_RUNS)]
+    waiting = {j: len(range(0, len(_bounds(campaign, j)), TASK_RUNS)) for j in shards}
+    parts: dict[int, dict[int, list]] = {j: {} for j in shards}
+    # spawn: workers import the package afresh (no fork of a process that may hold threads)
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)) or 1, mp_context=context) as pool:
+        try:
+            pending = {pool.submit(run_rows, campaign, r): (j, r) for j, r in tasks}
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    j, r = pending.pop(fut)
+                    parts[j][r.start] = fut.result()
+                    progress(len(r))
+                    waiting[j] -= 1
+                    if waiting[j] == 0:
+                        yield j, [row for start in sorted(parts[j]) for row in parts.pop(j)[start]]
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+
+
+def dask(
+    campaign: Campaign,
+    shards: list[int],
+    progress: Callable[[int], None],
+    workers: int | None = None,
+    address: str | None = None,
+    **_,
+):
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise InputError(
+            "--engine", "dask needs the dask extra: pip install 'smpid-mujoco[campaign]' (dask[distributed])"
+        ) from None
+    cluster = None
+    if address is None:
+        cluster = LocalCluster(
+            n_workers=workers or os.cpu_count() or 1,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        )
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(address, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            raise InputError("--address", f"no Dask scheduler reachable at {address} ({exc})") from None
+    try:
+        futures = [client.submit(run_shard, campaign, j, pure=False, key=f"shard-{j}") for j in shards]
+        for fut in as_completed(futures):
+            j, rows = fut.result()
+            progress(len(rows))
+            yield j, rows
+            fut.release()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def engine(name: str) -> Callable:
+    if name not in ENGINES:
+        raise InputError("--engine", f"must be one of {', '.join(ENGINES)}, got {name!r}")
+    return {"local": local, "serial": serial, "dask": dask}[name]

@@ -1,0 +1,348 @@
+"""A campaign: many closed-loop runs of one base scenario under drawn uncertainty, crossed with a grid.
+
+A campaign file (TOML) names::
+
+    base = "paper"            # a built-in scenario, or a scenario file (relative to the campaign file)
+    cases = 1000              # draws per grid point
+    seed = 1
+    shard_size = 256          # runs per stored shard (and per Dask task)
+    worst = 5                 # the k worst runs replayed into worst.rrd (0: none)
+
+    [vary]                    # scenario fields drawn per case
+    params.I1 = {relative = 0.2}                      # base value x (1 + U(-0.2, 0.2))
+    initial.pitch = {uniform = [-0.1, 0.1]}          # U(low, high)
+    params.B1_yaw = {normal = [0.0095, 0.001]}        # N(mean, std)
+    params.Kgy = {loguniform = [0.01, 0.1]}           # exp U(ln low, ln high)
+    plant.model = {choice = ["standard", "rotondo2013"]}
+    sensors.seed = {integer = [1, 1000000]}           # a whole number in [low, high]
+
+    [set]                     # fields fixed for every run (on top of the base)
+    plant.kind = "analytic"
+
+    [grid]                    # fields crossed with every draw: the same draws at every grid point
+    controller.kind = ["smpid", "pid"]
+
+    [success]                 # per run
+    tolerance = 0.02          # rad: both axes within it of the reference ...
+    settle_by = 5.0           # ... from this time on (s; default: half the run)
+    unsaturated_last = 1.0    # and no actuator saturated over the run's last seconds (0: not checked)
+
+Draws are reproducible and independent of everything but (seed, case, field): case i's value of a field
+comes from ``numpy.random.default_rng(SeedSequence(seed, spawn_key=(i, crc32(field))))`` — the same
+whatever the engine, the shard size or the number of workers, and adding a field changes no other
+field's draws. Choices are applied first, so a ``relative`` draw is relative to the value of the case's
+own model (``plant.model`` chosen, then ``params.I1`` of that model's set).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import to_dict
+from ..errors import InputError
+from ..scenarios import builtin_names, load, read_toml
+from ..schema import Scenario
+
+DISTRIBUTIONS = ("uniform", "normal", "relative", "loguniform", "choice", "integer")
+KEYS = ("base", "cases", "seed", "shard_size", "worst", "set", "vary", "grid", "success", "name")
+MAX_CASES = 10_000_000
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """One [vary] entry: ``kind`` with its arguments (see the module docstring)."""
+
+    kind: str
+    args: tuple
+
+    def draw(self, rng: np.random.Generator, base_value: Any = None) -> Any:
+        a = self.args
+        if self.kind == "uniform":
+            return float(rng.uniform(a[0], a[1]))
+        if self.kind == "normal":
+            return float(rng.normal(a[0], a[1]))
+        if self.kind == "loguniform":
+            return float(math.exp(rng.uniform(math.log(a[0]), math.log(a[1]))))
+        if self.kind == "relative":
+            return float(base_value) * (1.0 + float(rng.uniform(-a[0], a[0])))
+        if self.kind == "integer":
+            return int(rng.integers(a[0], a[1], endpoint=True))
+        return a[int(rng.integers(len(a)))]  # choice
+
+    def text(self) -> Any:
+        return {self.kind: list(self.args) if self.kind != "relative" else self.args[0]}
+
+
+@dataclass(frozen=True)
+class Success:
+    tolerance: float = 0.02  # rad
+    settle_by: float | None = None  # s; None: half the run's duration
+    unsaturated_last: float = 1.0  # s
+
+    def settled_from(self, duration: float) -> float:
+        return 0.5 * duration if self.settle_by is None else self.settle_by
+
+
+@dataclass(frozen=True)
+class Campaign:
+    base: str
+    cases: int
+    seed: int
+    vary: dict[str, Distribution] = field(default_factory=dict)
+    grid: dict[str, tuple] = field(default_factory=dict)
+    success: Success = Success()
+    fixed: dict[str, Any] = field(default_factory=dict)  # [set]
+    shard_size: int = 256
+    worst: int = 5
+    name: str = "campaign"
+
+    @property
+    def grid_points(self) -> list[dict[str, Any]]:
+        """Every combination of the grid's values, in file order (one empty point without a grid)."""
+        names = list(self.grid)
+        return [dict(zip(names, values)) for values in itertools.product(*self.grid.values())]
+
+    @property
+    def runs(self) -> int:
+        return self.cases * len(self.grid_points)
+
+    @property
+    def shards(self) -> int:
+        return -(-self.runs // self.shard_size)
+
+    def run_index(self, k: int) -> tuple[int, int]:
+        """Run k of the campaign: (case, grid point). Case-major, so a shard holds whole cases."""
+        g = len(self.grid_points)
+        return k // g, k % g
+
+    def draws(self, case: int) -> dict[str, Any]:
+        """Case ``case``'s drawn values, relative ones still as their unit draw (see scenario())."""
+        out = {}
+        for name, dist in self.vary.items():
+            rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(case, zlib.crc32(name.encode()))))
+            out[name] = dist.draw(rng, 1.0) if dist.kind == "relative" else dist.draw(rng)
+        return out
+
+    def scenario(self, case: int, point: int) -> tuple[Scenario, dict[str, Any]]:
+        """The scenario of run (case, grid point) and the values drawn for it (relative ones resolved)."""
+        drawn = self.draws(case)
+        fixed = {n: v for n, v in drawn.items() if self.vary[n].kind != "relative"}
+        layers = [_nested(self.fixed), _nested(self.grid_points[point]), _nested(fixed)]
+        where = f"case {case}"
+        scenario = load(self.base, layers, option=f"vary ({where})")
+        relative = {n: v for n, v in drawn.items() if self.vary[n].kind == "relative"}
+        if relative:
+            data = to_dict(scenario)
+            for n, factor in relative.items():
+                relative[n] = _value_at(data, n, where) * factor
+            scenario = load(self.base, [*layers, _nested(relative)], option=f"vary ({where})")
+        return scenario, {**fixed, **relative}
+
+    def to_toml_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "base": self.base,
+            "cases": self.cases,
+            "seed": self.seed,
+            "shard_size": self.shard_size,
+            "worst": self.worst,
+            "set": dict(self.fixed),
+            "vary": {n: d.text() for n, d in self.vary.items()},
+            "grid": {n: list(v) for n, v in self.grid.items()},
+            "success": {k: v for k, v in to_dict(self.success).items() if v is not None},
+        }
+
+
+def _nested(flat: dict[str, Any]) -> dict:
+    out: dict = {}
+    for key, value in flat.items():
+        node = out
+        *head, last = key.split(".")
+        for part in head:
+            node = node.setdefault(part, {})
+        node[last] = value
+    return out
+
+
+def _value_at(data: dict, path: str, where: str) -> float:
+    node: Any = data
+    for part in path.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise InputError(f"vary.{path}", f"the scenario of {where} has no such field")
+        node = node[part]
+    if isinstance(node, bool) or not isinstance(node, int | float):
+        raise InputError(f"vary.{path}", f"'relative' needs a number; the scenario of {where} has {node!r}")
+    return float(node)
+
+
+def _leaves(table: dict, prefix: str, is_leaf) -> dict[str, Any]:
+    """A TOML table's dotted keys flattened: ``a.b = x`` parses as {"a": {"b": x}}."""
+    out = {}
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict) and not is_leaf(value):
+            out.update(_leaves(value, f"{name}.", is_leaf))
+        else:
+            out[name] = value
+    return out
+
+
+def _is_distribution(table: dict) -> bool:
+    """A [vary] entry ({kind = args}), as against a table of further fields (a typo'd kind is an entry)."""
+    return any(k in DISTRIBUTIONS or not isinstance(v, dict) for k, v in table.items())
+
+
+def _number(value: Any, where: str, *, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise InputError(where, f"must be a finite number, got {value!r}")
+    if positive and value <= 0:
+        raise InputError(where, f"must be > 0, got {value!r}")
+    return float(value)
+
+
+def _integer(data: dict, key: str, default: int | None, low: int, high: int) -> int:
+    value = data.get(key, default)
+    if value is None:
+        raise InputError(key, "is required")
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise InputError(key, f"must be an integer in {low}..{high}, got {value!r}")
+    return value
+
+
+def _distribution(name: str, spec: Any) -> Distribution:
+    where = f"vary.{name}"
+    if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in DISTRIBUTIONS:
+        raise InputError(where, f"must be one of {{{' | '.join(f'{d} = ...' for d in DISTRIBUTIONS)}}}, got {spec!r}")
+    kind, args = next(iter(spec.items()))
+    if kind == "choice":
+        if not isinstance(args, list) or not args:
+            raise InputError(where, f"choice must be a non-empty list, got {args!r}")
+        return Distribution(kind, tuple(args))
+    if kind == "integer":
+        if not isinstance(args, list) or len(args) != 2 or not all(type(x) is int for x in args) or args[0] > args[1]:
+            raise InputError(f"{where}.integer", f"must be [low, high], whole numbers with low <= high, got {args!r}")
+        return Distribution(kind, tuple(args))
+    if kind == "relative":
+        f = _number(args, f"{where}.relative", positive=True)
+        if f >= 1.0:
+            raise InputError(f"{where}.relative", f"must be a fraction below 1 (the value keeps its sign), got {f!r}")
+        return Distribution(kind, (f,))
+    if isinstance(args, dict):  # {uniform = {low = .., high = ..}} too
+        keys = ("mean", "std") if kind == "normal" else ("low", "high")
+        if set(args) != set(keys):
+            raise InputError(f"{where}.{kind}", f"needs exactly {' and '.join(keys)}, got {sorted(args)}")
+        args = [args[k] for k in keys]
+    if not isinstance(args, list) or len(args) != 2:
+        raise InputError(f"{where}.{kind}", f"must be a pair [a, b], got {args!r}")
+    a, b = (_number(x, f"{where}.{kind}") for x in args)
+    if kind == "normal" and b <= 0:
+        raise InputError(f"{where}.normal", f"the standard deviation must be > 0, got {b!r}")
+    if kind in ("uniform", "loguniform") and not a < b:
+        raise InputError(f"{where}.{kind}", f"needs low < high, got {a!r} and {b!r}")
+    if kind == "loguniform" and a <= 0:
+        raise InputError(f"{where}.loguniform", f"needs low > 0, got {a!r}")
+    return Distribution(kind, (a, b))
+
+
+def from_dict(data: dict, *, where: Path | None = None) -> Campaign:
+    """A campaign from its parsed TOML; every error names the field (InputError). ``where`` is the
+    campaign file's directory (a scenario file given as ``base`` is relative to it)."""
+    unknown = sorted(set(data) - set(KEYS))
+    if unknown:
+        raise InputError(unknown[0], f"unknown campaign key; allowed: {', '.join(KEYS)}")
+    base = data.get("base", "paper")
+    if not isinstance(base, str) or not base:
+        raise InputError("base", f"must be a scenario name or file, got {base!r}")
+    if base not in builtin_names() and where is not None and not Path(base).is_absolute():
+        base = str(where / base)
+    cases = _integer(data, "cases", None, 1, MAX_CASES)
+    seed = _integer(data, "seed", 0, 0, 2**63 - 1)
+    shard_size = _integer(data, "shard_size", 256, 1, 1_000_000)
+    worst = _integer(data, "worst", 5, 0, 100)
+    name = data.get("name", "campaign")
+    if not isinstance(name, str):
+        raise InputError("name", f"must be a string, got {name!r}")
+    vary_table = data.get("vary", {})
+    if not isinstance(vary_table, dict):
+        raise InputError("vary", "must be a table of field = {distribution = ...}")
+    vary = {n: _distribution(n, s) for n, s in _leaves(vary_table, "", _is_distribution).items()}
+    set_table = data.get("set", {})
+    if not isinstance(set_table, dict):
+        raise InputError("set", "must be a table of field = value")
+    fixed = _leaves(set_table, "", lambda v: False)
+    grid_table = data.get("grid", {})
+    if not isinstance(grid_table, dict):
+        raise InputError("grid", "must be a table of field = [values]")
+    grid = {}
+    for n, values in _leaves(grid_table, "", lambda v: False).items():
+        if not isinstance(values, list) or not values:
+            raise InputError(f"grid.{n}", f"must be a non-empty list of values, got {values!r}")
+        if n in vary:
+            raise InputError(f"grid.{n}", "is also drawn in [vary]; a field is either drawn or crossed")
+        if len({type(v) for v in values} - {int, float} or {float}) > 1 or (
+            any(type(v) in (int, float) for v in values) and any(type(v) not in (int, float) for v in values)
+        ):
+            raise InputError(f"grid.{n}", f"values must all be of one kind (numbers, strings, ...), got {values!r}")
+        grid[n] = tuple(values)
+    s = data.get("success", {})
+    if not isinstance(s, dict):
+        raise InputError("success", "must be a table (tolerance, settle_by, unsaturated_last)")
+    extra = sorted(set(s) - {"tolerance", "settle_by", "unsaturated_last"})
+    if extra:
+        raise InputError(f"success.{extra[0]}", "unknown; allowed: tolerance, settle_by, unsaturated_last")
+    success = Success(
+        tolerance=_number(s.get("tolerance", 0.02), "success.tolerance", positive=True),
+        settle_by=_number(s["settle_by"], "success.settle_by") if "settle_by" in s else None,
+        unsaturated_last=_number(s.get("unsaturated_last", 1.0), "success.unsaturated_last"),
+    )
+    if (success.settle_by or 0.0) < 0 or success.unsaturated_last < 0:
+        raise InputError("success", "settle_by and unsaturated_last must be >= 0")
+    for n in fixed:
+        if n in vary or n in grid:
+            raise InputError(f"set.{n}", "is also drawn or crossed; a field is set, drawn or crossed")
+    campaign = Campaign(
+        base=base, cases=cases, seed=seed, vary=vary, grid=grid, success=success, fixed=fixed,
+        shard_size=shard_size, worst=worst, name=name,
+    )  # fmt: skip
+    check(campaign)
+    return campaign
+
+
+def check(campaign: Campaign) -> None:
+    """Every grid point's scenario with the first case's draws, and the run's length against success:
+    a field that does not exist or a value out of its bounds is found before anything runs."""
+    for name, dist in campaign.vary.items():  # every value a choice can take, with case 0's other draws
+        if dist.kind == "choice" and len(dist.args) > 1:
+            for value in dist.args:
+                one = dataclasses.replace(campaign, vary={**campaign.vary, name: Distribution("choice", (value,))})
+                for point in range(len(one.grid_points)):
+                    one.scenario(0, point)
+    for point in range(len(campaign.grid_points)):
+        scenario, _ = campaign.scenario(0, point)
+        if campaign.success.settled_from(scenario.run.duration) > scenario.run.duration:
+            raise InputError(
+                "success.settle_by",
+                f"{campaign.success.settle_by:g} s is after the run's end ({scenario.run.duration:g} s)",
+            )
+
+
+def load_campaign(path: str | Path) -> Campaign:
+    """A campaign file, validated (InputError naming the field on anything wrong)."""
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise InputError("CAMPAIGN", f"no such file: {path}") from None
+    except OSError as exc:
+        raise InputError("CAMPAIGN", f"cannot read {path}: {exc.strerror or exc}") from None
+    data = read_toml(raw, str(path), "CAMPAIGN")
+    data.setdefault("name", p.stem)
+    return from_dict(data, where=p.parent)

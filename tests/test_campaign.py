@@ -1,0 +1,254 @@
+"""Campaigns (smpid_mujoco.campaign): draws that depend only on (seed, case, field), rows equal to the
+serial run of their scenario, the same table from every engine (a real Dask scheduler and two workers
+started here), resuming after kill -9, and bad campaign files refused before anything is written."""
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import zlib
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from conftest import INTERRUPTIBLE, free_port, one_line_error, run_cli, wait_for_line, wait_until
+
+from smpid_mujoco.campaign import load_campaign, sweep
+from smpid_mujoco.campaign.report import quantile_with_interval, wilson
+from smpid_mujoco.campaign.spec import from_dict
+from smpid_mujoco.loop import simulate
+from smpid_mujoco.scenarios import load
+from smpid_mujoco.summary import summary
+
+BASE = '[plant]\nkind = "analytic"\n[run]\nduration = 2.0\n'
+CAMPAIGN = """
+base = "base.toml"
+cases = {cases}
+seed = 7
+shard_size = {shard}
+worst = {worst}
+
+[vary]
+params.I1 = {{relative = 0.2}}
+initial.pitch = {{uniform = [-0.05, 0.05]}}
+params.B1_yaw = {{normal = [0.0095, 0.001]}}
+controller.pitch.lam = {{loguniform = [2.0, 20.0]}}
+reference.yaw.setpoint = {{choice = [0.2, -0.3]}}
+
+[grid]
+controller.kind = ["smpid", "pid"]
+
+[success]
+tolerance = {tolerance}
+settle_by = 1.5
+unsaturated_last = 0.5
+"""
+
+
+def write(tmp_path, cases=6, shard=4, worst=0, tolerance=0.05, name="c.toml"):
+    (tmp_path / "base.toml").write_text(BASE)
+    path = tmp_path / name
+    path.write_text(CAMPAIGN.format(cases=cases, shard=shard, worst=worst, tolerance=tolerance))
+    return path
+
+
+def rows(table):
+    return table.to_pylist()
+
+
+def test_draws_depend_only_on_seed_case_and_field(tmp_path):
+    c = load_campaign(write(tmp_path, cases=50))
+    again = load_campaign(write(tmp_path, cases=50, name="again.toml"))
+    assert [c.draws(i) for i in range(50)] == [again.draws(i) for i in reversed(range(50))][::-1]
+    # adding a field changes no other field's draws
+    data = {"base": str(tmp_path / "base.toml"), "cases": 50, "seed": 7, "vary": {"params": {"I1": {"relative": 0.2}}}}
+    one = from_dict(data)
+    data["vary"]["run"] = {"duration": {"uniform": [1.5, 2.0]}}
+    two = from_dict(data)
+    assert [one.draws(i)["params.I1"] for i in range(50)] == [two.draws(i)["params.I1"] for i in range(50)]
+    # and each is the documented stream
+    rng = np.random.default_rng(np.random.SeedSequence(7, spawn_key=(3, zlib.crc32(b"params.I1"))))
+    assert one.draws(3)["params.I1"] == rng.uniform(-0.2, 0.2) + 1.0
+
+
+def test_each_distribution_has_its_moments(tmp_path):
+    n = 4000
+    c = load_campaign(write(tmp_path, cases=n))
+    d = [c.draws(i) for i in range(n)]
+    pitch = np.array([x["initial.pitch"] for x in d])
+    assert pitch.min() >= -0.05 and pitch.max() <= 0.05
+    assert abs(pitch.mean()) < 4 * 0.1 / math.sqrt(12 * n)  # U(a, b): mean (a+b)/2, sd (b-a)/sqrt(12)
+    b1 = np.array([x["params.B1_yaw"] for x in d])
+    assert abs(b1.mean() - 0.0095) < 4 * 0.001 / math.sqrt(n) and abs(b1.std() - 0.001) < 4 * 0.001 / math.sqrt(2 * n)
+    lam = np.log([x["controller.pitch.lam"] for x in d])  # log-uniform: uniform in the log
+    assert abs(lam.mean() - 0.5 * (math.log(2) + math.log(20))) < 4 * math.log(10) / math.sqrt(12 * n)
+    factor = np.array([x["params.I1"] for x in d])  # relative: the unit draw 1 + U(-f, f)
+    assert factor.min() >= 0.8 and factor.max() <= 1.2
+    choice = [x["reference.yaw.setpoint"] for x in d]
+    assert abs(choice.count(0.2) / n - 0.5) < 4 * 0.5 / math.sqrt(n)
+
+
+def test_a_row_is_the_serial_run_of_its_scenario_and_draws_are_common_to_the_grid(tmp_path):
+    c = load_campaign(write(tmp_path, cases=3))
+    result = sweep(c, tmp_path / "out", engine_name="serial", quiet=True, report=False)
+    table = rows(result.table)
+    assert [r["run"] for r in table] == list(range(6)) and [r["grid"] for r in table] == [0, 1] * 3
+    base_i1 = load(str(tmp_path / "base.toml")).params.I1
+    for r in table:
+        scenario, drawn = c.scenario(r["case"], r["grid"])
+        assert scenario.controller.kind == r["controller.kind"]
+        assert scenario.params.I1 == r["params.I1"] and scenario.initial.pitch == r["initial.pitch"]
+        tr = simulate(scenario)
+        m = summary(tr)
+        assert r["pitch.iae"] == m["pitch"]["iae"] and r["yaw.final_error"] == m["yaw"]["final_error"]
+        after = tr["t"] >= 1.5
+        worst = max(np.abs(tr["yaw_ref"] - tr["yaw"])[after].max(), np.abs(tr["pitch_ref"] - tr["pitch"])[after].max())
+        assert r["max_error_after_settle"] == worst
+        assert r["success"] == (worst <= 0.05 and not r["saturated_last"] and tr.diverged is None)
+        assert r["params.I1"] == base_i1 * c.draws(r["case"])["params.I1"]  # relative to the base value
+    for a, b in zip(table[0::2], table[1::2]):  # the same case at both grid points: the same draws
+        assert {k: a[k] for k in c.vary} == {k: b[k] for k in c.vary} and a["case"] == b["case"]
+
+
+def test_every_engine_and_shard_size_gives_the_same_table(tmp_path):
+    serial = sweep(load_campaign(write(tmp_path, cases=5, shard=3)), tmp_path / "a", engine_name="serial",
+                   quiet=True, report=False).table  # fmt: skip
+    other = sweep(load_campaign(write(tmp_path, cases=5, shard=4, name="d.toml")), tmp_path / "b",
+                  engine_name="local", workers=2, quiet=True, report=False).table  # fmt: skip
+    assert serial.equals(other)
+    assert pq.read_table(tmp_path / "a" / "cases.parquet").equals(serial)
+
+
+def test_a_real_dask_scheduler_and_two_workers_give_the_local_table(tmp_path):
+    dask = os.path.join(os.path.dirname(sys.executable), "dask")
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = []
+    try:
+        scheduler = subprocess.Popen(
+            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            stderr=subprocess.PIPE, text=True, **INTERRUPTIBLE,
+        )  # fmt: skip
+        procs.append(scheduler)
+        wait_for_line(scheduler.stderr, "Scheduler at:")
+        for _ in range(2):
+            worker = subprocess.Popen(
+                [dask, "worker", address, "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
+                stderr=subprocess.PIPE, text=True, **INTERRUPTIBLE,
+            )  # fmt: skip
+            procs.append(worker)
+            wait_for_line(worker.stderr, "Registered to:")
+        c = load_campaign(write(tmp_path, cases=5, shard=2))
+        remote = sweep(c, tmp_path / "dask", engine_name="dask", address=address, quiet=True, report=False).table
+    finally:
+        for p in reversed(procs):
+            p.send_signal(signal.SIGINT)
+        for p in reversed(procs):
+            p.wait(timeout=60)
+            p.stderr.close()
+    local = sweep(c, tmp_path / "local", engine_name="serial", quiet=True, report=False).table
+    assert remote.equals(local)
+
+
+def test_a_campaign_killed_mid_run_resumes_to_the_same_table(tmp_path):
+    path = write(tmp_path, cases=12, shard=2)
+    args = [sys.executable, "-m", "smpid_mujoco", "sweep", str(path), "--out", "out", "--engine", "serial", "--quiet"]
+    proc = subprocess.Popen(args, cwd=tmp_path, stderr=subprocess.PIPE, text=True, **INTERRUPTIBLE)
+    shards = tmp_path / "out" / "shards"
+    wait_until(proc, lambda: shards.is_dir() and any(n.endswith(".parquet") for n in os.listdir(shards)),
+               "a shard was stored")  # fmt: skip
+    proc.kill()
+    proc.wait(timeout=60)
+    proc.stderr.close()
+    kept = {n: os.stat(shards / n).st_ino for n in os.listdir(shards) if n.endswith(".parquet")}
+    assert 1 <= len(kept) < 12 and not (tmp_path / "out" / "cases.parquet").exists()
+    code, out, err = run_cli("sweep", path, "--out", tmp_path / "out", "--engine", "serial", "--quiet")
+    assert code == 0, err
+    assert {n: os.stat(shards / n).st_ino for n in kept} == kept  # the finished shards were not run again
+    assert sorted(os.listdir(shards)) == [f"shard-{j:06d}.parquet" for j in range(12)]
+    whole = sweep(load_campaign(path), tmp_path / "whole", engine_name="serial", quiet=True).table
+    assert pq.read_table(tmp_path / "out" / "cases.parquet").equals(whole)
+
+
+def test_an_impossible_criterion_reports_zero_percent_and_the_report_is_written(tmp_path):
+    path = write(tmp_path, cases=4, worst=2, tolerance=1e-12)
+    code, out, err = run_cli("sweep", path, "--out", tmp_path / "out", "--engine", "serial")
+    assert code == 0, err
+    assert "0/4 succeeded, 0.0 % (95 % CI 0.0-49.0)" in out  # Wilson's interval for 0 of 4
+    names = set(os.listdir(tmp_path / "out"))
+    assert {"campaign.toml", "cases.parquet", "summary.md", "summary.png", "worst.rrd", "shards"} <= names
+    assert not any(n.startswith(".") for n in names)
+    assert "| controller.kind = pid | 4 | 0.0 %" in (tmp_path / "out" / "summary.md").read_text()
+    rerun = os.path.join(os.path.dirname(sys.executable), "rerun")
+    r = subprocess.run([rerun, "rrd", "verify", str(tmp_path / "out" / "worst.rrd")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_intervals_are_the_textbook_ones():
+    lo, hi = wilson(0, 4)
+    assert lo == 0.0 and abs(hi - 0.48986) < 1e-4  # z²/(n+z²) for no success
+    lo, hi = wilson(50, 100)
+    assert abs(lo - 0.40383) < 1e-4 and abs(hi - 0.59617) < 1e-4
+    x = np.arange(1.0, 101.0)
+    est, lo, hi = quantile_with_interval(x, 0.5)
+    assert est == 50.0 and lo == x[40] and hi == x[60]  # ranks 50 -+ 1.96 * 5
+
+
+@pytest.mark.parametrize(
+    "change, says",
+    [
+        ("cases = 0", "cases: must be an integer in 1..10000000, got 0"),
+        ("bogus = 1", "bogus: unknown campaign key"),
+        ("[vary]\nparams.I1 = {triangle = 1}", "vary.params.I1: must be one of"),
+        ("[vary]\nparams.I1 = {uniform = [0.2, 0.1]}", "vary.params.I1.uniform: needs low < high"),
+        ("[vary]\nparams.I1 = {relative = 1.5}", "vary.params.I1.relative: must be a fraction below 1"),
+        ("[vary]\nparams.I9 = {uniform = [0.1, 0.2]}", "params.I9"),
+        ("[grid]\nparams.I1 = []", "grid.params.I1: must be a non-empty list"),
+        ("[grid]\ncontroller.kind = ['smpid', 'nope']", "controller.kind"),
+        ("[success]\nsettle_by = 99.0", "success.settle_by: 99 s is after the run's end (2 s)"),
+        ("[success]\nwithin = 1", "success.within: unknown"),
+        # rotondo2013's parameter set has no I1: found before anything runs, whichever case would draw it
+        (
+            "[set]\nplant.actuation = 'rotor'\n[vary]\nplant.model = {choice = ['standard', 'rotondo2013']}\n"
+            "params.I1 = {relative = 0.1}",
+            "vary.params.I1: the scenario of case 0 has no such field",
+        ),
+        ("[vary]\nsensors.seed = {integer = [5, 1]}", "vary.sensors.seed.integer: must be [low, high]"),
+        ("[grid]\ncontroller.yaw.lam = [5, 'ten']", "grid.controller.yaw.lam: values must all be of one kind"),
+        ("[set]\nrun.duration = 1.0\n[grid]\nrun.duration = [1.0]", "set.run.duration: is also drawn or crossed"),
+    ],
+)
+def test_a_bad_campaign_is_exit_2_with_one_line_and_nothing_written(tmp_path, change, says):
+    (tmp_path / "base.toml").write_text(BASE)
+    text = 'base = "base.toml"\n' + ("" if change.startswith("cases") else "cases = 3\n") + change + "\n"
+    (tmp_path / "bad.toml").write_text(text)
+    code, _, err = run_cli("sweep", tmp_path / "bad.toml", "--out", tmp_path / "out")
+    assert code == 2
+    one_line_error(err, says)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_directory_of_another_campaign_is_refused(tmp_path):
+    sweep(load_campaign(write(tmp_path, cases=2)), tmp_path / "out", engine_name="serial", quiet=True, report=False)
+    code, _, err = run_cli("sweep", write(tmp_path, cases=3, name="d.toml"), "--out", tmp_path / "out")
+    assert code == 2
+    one_line_error(err, "holds the shards of another campaign")
+    code, _, err = run_cli("sweep", write(tmp_path, cases=3, name="e.toml"), "--out", tmp_path / "x", "--engine", "gpu")
+    assert code == 2
+    one_line_error(err, "--engine: must be one of local, serial, dask")
+
+
+def test_set_fixes_fields_and_integer_draws_are_whole_numbers_in_range(tmp_path):
+    (tmp_path / "base.toml").write_text(BASE)
+    (tmp_path / "c.toml").write_text(
+        'base = "base.toml"\ncases = 2000\n[set]\nrun.duration = 1.0\ncontroller.kind = "pid"\n'
+        "[vary]\nsensors.seed = {integer = [1, 4]}\n"
+    )
+    c = load_campaign(tmp_path / "c.toml")
+    scenario, drawn = c.scenario(5, 0)
+    assert scenario.run.duration == 1.0 and scenario.controller.kind == "pid"
+    assert scenario.sensors.seed == drawn["sensors.seed"]
+    seeds = [c.draws(i)["sensors.seed"] for i in range(2000)]
+    assert set(seeds) == {1, 2, 3, 4} and all(type(x) is int for x in seeds)
+    assert all(abs(seeds.count(v) / 2000 - 0.25) < 4 * math.sqrt(0.25 * 0.75 / 2000) for v in (1, 2, 3, 4))
