@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 
-.PHONY: demo test paper conditions lint mutants clean
+.PHONY: demo test paper conditions study lint mutants clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,11 @@ paper: $(VENV)/.installed-plots
 # The paper's law and the baselines under real-machine conditions, into results/ (tables and lab.png)
 conditions: $(VENV)/.installed-plots
 	$(BIN)/python scripts/conditions.py --out results
+
+# The README's campaign study: the paper's law against two baselines, 3,000 runs each, into results/
+study: $(VENV)/.installed-plots
+	$(BIN)/smpid-mujoco sweep campaigns/robustness.toml --out results/robustness
+	$(BIN)/smpid-mujoco sweep campaigns/published_models.toml --out results/published_models
 
 # Lint, the wheel installed into a fresh venv and run from an empty directory, then the suite.
 test: lint $(VENV)/.installed-test

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -21,6 +22,7 @@ from smpid_mujoco.loop import simulate
 from smpid_mujoco.scenarios import load
 from smpid_mujoco.summary import summary
 
+ROOT = Path(__file__).resolve().parents[1]
 BASE = '[plant]\nkind = "analytic"\n[run]\nduration = 2.0\n'
 CAMPAIGN = """
 base = "base.toml"
@@ -112,9 +114,10 @@ def test_a_row_is_the_serial_run_of_its_scenario_and_draws_are_common_to_the_gri
 
 
 def test_every_engine_and_shard_size_gives_the_same_table(tmp_path):
-    serial = sweep(load_campaign(write(tmp_path, cases=5, shard=3)), tmp_path / "a", engine_name="serial",
+    serial = sweep(load_campaign(write(tmp_path, cases=10, shard=3)), tmp_path / "a", engine_name="serial",
                    quiet=True, report=False).table  # fmt: skip
-    other = sweep(load_campaign(write(tmp_path, cases=5, shard=4, name="d.toml")), tmp_path / "b",
+    # 12-run shards: each comes back from the pool in tasks of 8 and 4 runs, put back in order
+    other = sweep(load_campaign(write(tmp_path, cases=10, shard=12, name="d.toml")), tmp_path / "b",
                   engine_name="local", workers=2, quiet=True, report=False).table  # fmt: skip
     assert serial.equals(other)
     assert pq.read_table(tmp_path / "a" / "cases.parquet").equals(serial)
@@ -252,3 +255,13 @@ def test_set_fixes_fields_and_integer_draws_are_whole_numbers_in_range(tmp_path)
     seeds = [c.draws(i)["sensors.seed"] for i in range(2000)]
     assert set(seeds) == {1, 2, 3, 4} and all(type(x) is int for x in seeds)
     assert all(abs(seeds.count(v) / 2000 - 0.25) < 4 * math.sqrt(0.25 * 0.75 / 2000) for v in (1, 2, 3, 4))
+
+
+@pytest.mark.parametrize("name", ["robustness", "published_models"])
+def test_the_readme_study_runs_reduced(tmp_path, name):
+    """The study's campaign files (campaigns/) as shipped, reduced to 2 draws and 5 s runs."""
+    text = (ROOT / "campaigns" / f"{name}.toml").read_text().replace("cases = 1000", "cases = 2")
+    (tmp_path / f"{name}.toml").write_text(text.replace("[set]\n", "[set]\nrun.duration = 5.0\n"))
+    result = sweep(load_campaign(tmp_path / f"{name}.toml"), tmp_path / "out", engine_name="serial", quiet=True)
+    assert result.table.num_rows == 6 and [e["runs"] for e in result.summary] == [2, 2, 2]
+    assert {"cases.parquet", "summary.md", "summary.png", "worst.rrd"} <= set(os.listdir(tmp_path / "out"))

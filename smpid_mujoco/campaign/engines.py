@@ -59,8 +59,9 @@ def local(campaign: Campaign, shards: list[int], progress: Callable[[int], None]
                     parts[j][r.start] = fut.result()
                     progress(len(r))
                     waiting[j] -= 1
-                    if waiting[j] == 0:
-                        yield j, [row for start in sorted(parts[j]) for row in parts.pop(j)[start]]
+                    if waiting[j] == 0:  # the shard's tasks, put back in run order
+                        pieces = parts.pop(j)
+                        yield j, [row for start in sorted(pieces) for row in pieces[start]]
         except BaseException:
             pool.shutdown(wait=True, cancel_futures=True)
             raise

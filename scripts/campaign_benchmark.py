@@ -1,0 +1,111 @@
+"""Campaign throughput, measured side by side in one run: run-steps per second of a campaign on each
+engine against one serial ``simulate`` process, Dask on one machine against the local engine (1 and 2
+workers), the projected wall time of 10,000 runs x 10 s per plant, and a sweep's peak memory.
+
+    .venv/bin/python scripts/campaign_benchmark.py [--runs 256] [--duration 2]
+
+Issue 13's targets for the batched engine (mujoco.batch lockstep, a vectorised analytic RK4) are printed
+beside the figures; that engine does not exist yet, so those lines say what the process-parallel engines
+reach instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from smpid_mujoco.campaign import sweep
+from smpid_mujoco.campaign.spec import from_dict
+from smpid_mujoco.loop import simulate
+from smpid_mujoco.scenarios import load
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def campaign(kind: str, runs: int, duration: float, shard: int):
+    return from_dict(
+        {
+            "name": f"bench-{kind}",
+            "base": "paper",
+            "cases": runs,
+            "seed": 1,
+            "shard_size": shard,
+            "worst": 0,
+            "set": {"plant": {"kind": kind}, "run": {"duration": duration}},
+            "vary": {"params": {"I1": {"relative": 0.2}, "I2": {"relative": 0.2}}},
+        }
+    )
+
+
+def serial_rate(kind: str, duration: float, repeats: int = 5) -> float:
+    """Run-steps per second of one serial simulate (the median of repeats)."""
+    s = load("paper", [{"plant": {"kind": kind}, "run": {"duration": duration}}])
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        simulate(s)
+        times.append(time.perf_counter() - t0)
+    return s.run.n_steps / statistics.median(times)
+
+
+def engine_rate(kind: str, runs: int, duration: float, engine: str, workers: int | None, shard: int) -> float:
+    c = campaign(kind, runs, duration, shard)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        sweep(c, Path(tmp) / "out", engine_name=engine, workers=workers, quiet=True, report=False)
+        wall = time.perf_counter() - t0
+    return runs * round(duration / 0.001) / wall
+
+
+def peak_rss(runs: int, duration: float) -> float:
+    """Peak RSS [MB] of a whole sweep command's processes (the largest one, as /usr/bin/time reports)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "c.toml"
+        path.write_text(
+            f'base = "paper"\ncases = {runs}\nworst = 0\n[set]\nplant.kind = "analytic"\nrun.duration = {duration}\n'
+            "[vary]\nparams.I1 = {relative = 0.2}\n"
+        )
+        code = (
+            "import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True); "
+            "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+        )
+        cmd = [sys.executable, "-m", "smpid_mujoco", "sweep", str(path), "--out", str(Path(tmp) / "o"), "--quiet"]
+        out = subprocess.run([sys.executable, "-c", code, *cmd], capture_output=True, text=True, check=True)
+        return int(out.stdout.split()[-1]) / 1024
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=256)
+    ap.add_argument("--duration", type=float, default=2.0)
+    args = ap.parse_args()
+    cores = os.cpu_count() or 1
+    print(f"{args.runs} runs of {args.duration:g} s at 1 ms per engine; {cores} cores")
+    for kind in ("mujoco", "analytic"):
+        one = serial_rate(kind, args.duration)
+        local = engine_rate(kind, args.runs, args.duration, "local", None, 64)
+        print(
+            f"{kind:<8} serial simulate {one / 1e3:7.1f} k run-steps/s; local engine ({cores} workers) "
+            f"{local / 1e3:7.1f} k run-steps/s = {local / one:.2f} x one serial process "
+            f"(batch target: mujoco >= 2 x, analytic >= 100 x)"
+        )
+        steps = 10_000 * 10_000
+        print(f"{kind:<8} 10,000 runs x 10 s on the local engine: {steps / local / 60:.1f} min (projected)")
+    rates = {}
+    for engine, workers in (("local", 1), ("local", 2), ("dask", 1), ("dask", 2)):
+        rates[(engine, workers)] = engine_rate("analytic", args.runs, args.duration, engine, workers, 64)
+        print(f"analytic, {engine} engine, {workers} worker(s): {rates[(engine, workers)] / 1e3:7.1f} k run-steps/s")
+    for w in (1, 2):
+        print(f"dask / local with {w} worker(s): {rates[('dask', w)] / rates[('local', w)]:.2f} x (target >= 0.9 x)")
+    print(f"peak RSS of a {4 * args.runs}-run sweep (largest process): {peak_rss(4 * args.runs, 0.5):.0f} MB "
+          "(target: bounded by the shard, <= 1 GB for 10,000 runs)")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
