@@ -154,6 +154,12 @@ def test_a_real_dask_scheduler_and_two_workers_give_the_local_table(tmp_path):
     assert remote.equals(local)
 
 
+def test_dask_without_an_address_starts_and_stops_its_own_local_cluster(tmp_path):
+    c = load_campaign(write(tmp_path, cases=3, shard=2))
+    table = sweep(c, tmp_path / "dask", engine_name="dask", workers=1, quiet=True, report=False).table
+    assert table.equals(sweep(c, tmp_path / "serial", engine_name="serial", quiet=True, report=False).table)
+
+
 def test_a_campaign_killed_mid_run_resumes_to_the_same_table(tmp_path):
     path = write(tmp_path, cases=12, shard=2)
     args = [sys.executable, "-m", "smpid_mujoco", "sweep", str(path), "--out", "out", "--engine", "serial", "--quiet"]

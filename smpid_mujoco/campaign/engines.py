@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -49,7 +50,8 @@ def local(campaign: Campaign, shards: list[int], progress: Callable[[int], None]
     parts: dict[int, dict[int, list]] = {j: {} for j in shards}
     # spawn: workers import the package afresh (no fork of a process that may hold threads)
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)) or 1, mp_context=context) as pool:
+    size = min(workers, len(tasks)) or 1
+    with ProcessPoolExecutor(max_workers=size, mp_context=context, initializer=_worker_init) as pool:
         try:
             pending = {pool.submit(run_rows, campaign, r): (j, r) for j, r in tasks}
             while pending:
@@ -65,6 +67,11 @@ def local(campaign: Campaign, shards: list[int], progress: Callable[[int], None]
         except BaseException:
             pool.shutdown(wait=True, cancel_futures=True)
             raise
+
+
+def _worker_init() -> None:
+    """A pool worker leaves Ctrl-C to the sweep, which stops the pool (no traceback from every worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def dask(
