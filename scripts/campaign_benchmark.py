@@ -54,6 +54,17 @@ def serial_rate(kind: str, duration: float, repeats: int = 5) -> float:
     return s.run.n_steps / statistics.median(times)
 
 
+def batch_rate(duration: float, lanes: int = 256) -> float:
+    """Run-steps per second of one run_batch of ``lanes`` analytic runs, in this process (one core)."""
+    from smpid_mujoco.batch import run_batch
+
+    c = campaign("analytic", lanes, duration, lanes)
+    scenarios = [c.scenario(k, 0)[0] for k in range(lanes)]
+    t0 = time.perf_counter()
+    run_batch(scenarios)
+    return lanes * scenarios[0].run.n_steps / (time.perf_counter() - t0)
+
+
 def engine_rate(kind: str, runs: int, duration: float, engine: str, workers: int | None, shard: int) -> float:
     c = campaign(kind, runs, duration, shard)
     with tempfile.TemporaryDirectory() as tmp:
@@ -97,6 +108,18 @@ def main() -> None:
         )
         steps = 10_000 * 10_000
         print(f"{kind:<8} 10,000 runs x 10 s on the local engine: {steps / local / 60:.1f} min (projected)")
+    one = serial_rate("analytic", args.duration)
+    lane = batch_rate(args.duration)
+    print(
+        f"analytic run_batch of 256 lanes, one core: {lane / 1e3:7.1f} k run-steps/s = {lane / one:.1f} x one serial "
+        "simulate (target >= 100 x)"
+    )
+    batched = engine_rate("analytic", args.runs, args.duration, "batch", None, 128)
+    print(
+        f"analytic, batch engine ({cores} workers): {batched / 1e3:7.1f} k run-steps/s = "
+        f"{batched / one:.1f} x one serial"
+    )
+    print(f"analytic 10,000 runs x 10 s on the batch engine: {10_000 * 10_000 / batched / 60:.1f} min (projected)")
     rates = {}
     for engine, workers in (("local", 1), ("local", 2), ("dask", 1), ("dask", 2)):
         rates[(engine, workers)] = engine_rate("analytic", args.runs, args.duration, engine, workers, 64)

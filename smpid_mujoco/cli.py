@@ -175,7 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("sweep", help="a campaign: many runs under drawn uncertainty, crossed with a grid")
     w.add_argument("campaign", metavar="CAMPAIGN.toml", help="the campaign file (README, 'Campaigns')")
     w.add_argument("--out", required=True, metavar="DIR", help="the directory of its results (resumed if it exists)")
-    w.add_argument("--engine", default="local", help="local (a process per core, default), serial, or dask")
+    w.add_argument(
+        "--engine", default="local", help="local (a process per core, default), batch (lanes in lockstep), serial, dask"
+    )
     w.add_argument("--workers", type=int, metavar="N", help="worker processes (default: one per core)")
     w.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
     w.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")

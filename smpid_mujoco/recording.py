@@ -231,9 +231,9 @@ class Machine:
 
 
 def drawing_model(params) -> mujoco.MjModel:
-    """The machine to draw: models/trms.xml with the standard parameter set, or its lever arms for another model."""
-    if isinstance(params, TRMSParams):
-        return compile_model(params)
+    """The machine to draw for a plant without a MuJoCo model of its own: models/trms.xml with the run's
+    lever arms (the only parameters the drawing shows; the masses and inertias of an analytic run need
+    not be those of a rigid body, and MuJoCo would refuse some)."""
     from .trms import MODELS
 
     model = next(m for m in MODELS.values() if isinstance(params, m.params_class))

@@ -121,6 +121,10 @@ def test_every_engine_and_shard_size_gives_the_same_table(tmp_path):
                   engine_name="local", workers=2, quiet=True, report=False).table  # fmt: skip
     assert serial.equals(other)
     assert pq.read_table(tmp_path / "a" / "cases.parquet").equals(serial)
+    # the batch engine: the smpid runs as lanes in lockstep, the pid runs one by one, the same table
+    batched = sweep(load_campaign(write(tmp_path, cases=10, shard=12, name="e.toml")), tmp_path / "c",
+                    engine_name="batch", workers=2, quiet=True, report=False).table  # fmt: skip
+    assert batched.equals(serial)
 
 
 def test_a_real_dask_scheduler_and_two_workers_give_the_local_table(tmp_path):
@@ -245,7 +249,7 @@ def test_a_directory_of_another_campaign_is_refused(tmp_path):
     one_line_error(err, "holds the shards of another campaign")
     code, _, err = run_cli("sweep", write(tmp_path, cases=3, name="e.toml"), "--out", tmp_path / "x", "--engine", "gpu")
     assert code == 2
-    one_line_error(err, "--engine: must be one of local, serial, dask")
+    one_line_error(err, "--engine: must be one of local, serial, dask, batch")
 
 
 def test_set_fixes_fields_and_integer_draws_are_whole_numbers_in_range(tmp_path):

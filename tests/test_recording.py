@@ -308,3 +308,18 @@ def test_an_identified_model_on_the_analytic_plant_is_drawn_with_its_own_lever_a
     m = drawing_model(params)
     main, tail = (float(np.linalg.norm(m.site(s).pos)) for s in ("main_rotor", "tail_rotor"))
     assert (main, tail) == pytest.approx(MODELS[model].lever_arms(params), abs=1e-12)
+
+
+def test_an_analytic_run_whose_inertias_no_rigid_body_has_is_still_drawn(tmp_path):
+    # I1 = 0.0551, I2 = 0.0217: MuJoCo refuses the beam's inertia (A + B >= C) — the analytic model does not care,
+    # and the drawing shows only the machine's geometry (a draw of the README's robustness campaign)
+    from smpid_mujoco.errors import InputError
+    from smpid_mujoco.model import compile_model
+    from smpid_mujoco.params import TRMSParams
+
+    with pytest.raises(InputError):
+        compile_model(TRMSParams(I1=0.05511265051376143, I2=0.02169073782379438))
+    inertias = ["--set", "params.I1=0.05511265051376143", "--set", "params.I2=0.02169073782379438"]
+    r = cli("simulate", "--plant", "analytic", *inertias, "--duration", "0.2", "--rrd", str(tmp_path / "a.rrd"))
+    assert r.returncode == 0, r.stderr
+    assert "/trms/tower/yaw_link/beam" in read(tmp_path / "a.rrd")

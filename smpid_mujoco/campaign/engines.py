@@ -1,6 +1,10 @@
 """Where a campaign's runs execute; each engine yields finished shards, in any order, as (index, rows).
 
 - ``serial``: this process, one run after another (tests, debugging).
+- ``batch``: a pool of worker processes, one whole shard per task, whose runs go through
+  smpid_mujoco.batch in lockstep where they can (the analytic plant of the standard model with a
+  sliding-mode law; smpid_mujoco/batch.py), the rest one by one. Its lanes equal the serial runs (bit for
+  bit but for the ulp of numpy's tanh in ``smooth`` friction), so its table equals the others'.
 - ``local``: a pool of worker processes, one per core; work goes out in small tasks (TASK_RUNS runs) so the
   progress bar moves, and comes back into whole shards here.
 - ``dask``: a Dask cluster, one task per shard; ``address=None`` starts a local cluster (one worker process
@@ -22,7 +26,7 @@ from ..errors import InputError
 from .run import run_rows, run_shard
 from .spec import Campaign
 
-ENGINES = ("local", "serial", "dask")
+ENGINES = ("local", "serial", "dask", "batch")
 TASK_RUNS = 8
 
 
@@ -116,7 +120,25 @@ def dask(
             cluster.close()
 
 
+def batch(campaign: Campaign, shards: list[int], progress: Callable[[int], None], workers: int | None = None, **_):
+    workers = workers or os.cpu_count() or 1
+    context = multiprocessing.get_context("spawn")
+    size = min(workers, len(shards)) or 1
+    with ProcessPoolExecutor(max_workers=size, mp_context=context, initializer=_worker_init) as pool:
+        try:
+            pending = {pool.submit(run_shard, campaign, j, True) for j in shards}
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    j, rows = fut.result()
+                    progress(len(rows))
+                    yield j, rows
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+
+
 def engine(name: str) -> Callable:
     if name not in ENGINES:
         raise InputError("--engine", f"must be one of {', '.join(ENGINES)}, got {name!r}")
-    return {"local": local, "serial": serial, "dask": dask}[name]
+    return {"local": local, "serial": serial, "dask": dask, "batch": batch}[name]

@@ -38,11 +38,12 @@ def judge(tr, success: Success, duration: float) -> dict:
     }
 
 
-def run_row(campaign: Campaign, k: int) -> dict:
-    """Run k: (case, grid point) -> scenario -> simulate -> its drawn values, metrics and verdict."""
+def run_row(campaign: Campaign, k: int, tr=None) -> dict:
+    """Run k: (case, grid point) -> scenario -> simulate (or its lane ``tr`` of a batch) -> its drawn
+    values, metrics and verdict."""
     case, point = campaign.run_index(k)
     scenario, drawn = campaign.scenario(case, point)
-    tr = simulate(scenario)
+    tr = simulate(scenario) if tr is None else tr
     metrics = summary(tr)
     row = {"run": k, "case": case, "grid": point, **campaign.grid_points[point], **drawn}
     for axis, _ in AXES:
@@ -53,11 +54,30 @@ def run_row(campaign: Campaign, k: int) -> dict:
     return row
 
 
-def run_rows(campaign: Campaign, runs: range) -> list[dict]:
-    return [run_row(campaign, k) for k in runs]
+BATCH_LANES = 256  # lanes per batch: a 20 s run's lane holds 0.7 MB
 
 
-def run_shard(campaign: Campaign, shard: int) -> tuple[int, list[dict]]:
-    """Shard ``shard``'s runs (what a Dask task does)."""
+def run_rows(campaign: Campaign, runs: range, *, batch: bool = False) -> list[dict]:
+    """The rows of ``runs``, in order; with ``batch``, the runs smpid_mujoco.batch can take go through it
+    in lockstep (grouped by shape, BATCH_LANES at a time), the others one by one."""
+    if not batch:
+        return [run_row(campaign, k) for k in runs]
+    from ..batch import batchable, run_batch, shape
+
+    lanes: dict[int, object] = {}
+    groups: dict[tuple, list[int]] = {}
+    scenarios = {k: campaign.scenario(*campaign.run_index(k))[0] for k in runs}
+    for k, s in scenarios.items():
+        if batchable(s):
+            groups.setdefault(shape(s), []).append(k)
+    for ks in groups.values():
+        for a in range(0, len(ks), BATCH_LANES):
+            part = ks[a : a + BATCH_LANES]
+            lanes.update(zip(part, run_batch([scenarios[k] for k in part])))
+    return [run_row(campaign, k, lanes.get(k)) for k in runs]
+
+
+def run_shard(campaign: Campaign, shard: int, batch: bool = False) -> tuple[int, list[dict]]:
+    """Shard ``shard``'s runs (what a Dask task does, and the batch engine's task)."""
     start = shard * campaign.shard_size
-    return shard, run_rows(campaign, range(start, min(start + campaign.shard_size, campaign.runs)))
+    return shard, run_rows(campaign, range(start, min(start + campaign.shard_size, campaign.runs)), batch=batch)

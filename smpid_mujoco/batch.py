@@ -1,0 +1,297 @@
+"""Many runs in lockstep: the loop over lanes, vectorised with numpy (the analytic part of the batch engine).
+
+The lanes of a batch are runs of one shape — the same steps, control period, physics step, actuation and
+friction law — that may differ in everything else numeric: parameter set, initial state, set-points and
+every setting of the law. Each step does what :func:`smpid_mujoco.loop.simulate` does for one run, on
+arrays: observe, check the bounds, the two axes' law (controller.SlidingModePID.output), the actuation
+(actuation.TorqueActuation / RotorActuation.apply without feed-forwards or lag compensation), the law's
+update, then the standard model's RK4 substeps (plants.analytic.AnalyticPlant), every expression in the
+same order as there, so lane i equals the serial run of its scenario (tests/test_batch.py, to 1e-12 rad).
+A lane that leaves its bounds (or whose plant fails: MuJoCo-free here, a math domain error on an
+infinite angle) stops being recorded at that step; the others go on.
+
+What runs here (:func:`batchable`): the analytic plant of the standard model, a sliding-mode law or one
+of its variants (smpid, fixed-gains, smc, boundary-layer) on both axes, no feed-forward, no motor-lag
+compensation, constant set-points, no real-machine condition. Anything else runs serially. A lane
+returns the columns the campaign's metrics and verdict read, as a :class:`~smpid_mujoco.trajectory.Trajectory`:
+t, the angles, their references, the inputs applied and the saturation flags per row, and the gains of
+the last row only (kp_yaw ... ki_pitch, one value each: a run's final gains), so that a lane holds
+34 bytes per step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import to_dict
+from .controller import SlidingModePID
+from .loop import ClosedLoop, _bound_violation, _failure, make_plant
+from .plants.base import substeps
+from .reference import AxisReference
+from .schema import Scenario
+from .trajectory import Trajectory
+
+AXES = ("yaw", "pitch")
+_LAW_KINDS = ("smpid", "fixed-gains", "smc", "boundary-layer")
+_PARAMS = ("I1", "I2", "a1", "b1", "a2", "b2", "Mg", "B1_pitch", "B2_pitch", "B1_yaw", "B2_yaw", "Kgy")
+_PARAMS += ("k1", "T11", "T10", "k2", "T21", "T20", "kc", "T0", "Tp")
+
+
+def batchable(scenario: Scenario) -> bool:
+    """Whether this run can be a lane of a batch (module docstring)."""
+    p, c, s = scenario.plant, scenario.controller, scenario.sensors
+    if p.kind != "analytic" or p.model != "standard" or c.kind not in _LAW_KINDS:
+        return False
+    if c.gravity_feedforward or c.cross_reaction_feedforward or c.motor_lag_compensation > 0.0:
+        return False
+    if s.measuring or s.delay or scenario.disturbance.active:
+        return False
+    r = scenario.reference
+    return all(
+        AxisReference(axis_ref, 0.0, scenario.run.control_period, name).constant is not None
+        for axis_ref, name in ((r.yaw, "yaw"), (r.pitch, "pitch"))
+    )
+
+
+def shape(scenario: Scenario) -> tuple:
+    """What the lanes of one batch share."""
+    p, run = scenario.plant, scenario.run
+    return (run.n_steps, run.control_period, run.physics_step, p.actuation, p.friction, p.friction_velocity)
+
+
+class _Lanes:
+    """Per-lane constants and state of the law on one axis, taken from SlidingModePID objects."""
+
+    def __init__(self, controllers: list[SlidingModePID]):
+        def a(f):
+            return np.array([f(c) for c in controllers], dtype=float)
+
+        self.lam, self.lam2, self.k_sum, self.phi = (
+            a(lambda c: c.lam),
+            a(lambda c: c.lam2),
+            a(lambda c: c.k_sum),
+            a(lambda c: c.phi),
+        )
+        self.eq23 = np.array([c.eq23 for c in controllers])
+        self.mp, self.md, self.mi = (a(lambda c, i=i: c.abs_max[i]) for i in range(3))
+        self.dt = a(lambda c: c.dt)
+        self.adapt = np.array([c.config.adaptation for c in controllers])
+        self.sign, self.dz, self.sigma = a(lambda c: c.sign), a(lambda c: c.dead_zone), a(lambda c: c.sigma)
+        self.gp, self.gd, self.gi = a(lambda c: c.gamma_p), a(lambda c: c.gamma_d), a(lambda c: c.gamma_i)
+        self.kp0, self.kd0, self.ki0 = a(lambda c: c.config.kp0), a(lambda c: c.config.kd0), a(lambda c: c.config.ki0)
+        self.proj = np.array([c.projection for c in controllers])
+        self.bounds = [(a(lambda c, i=i: c.bounds[i][0]), a(lambda c, i=i: c.bounds[i][1])) for i in range(3)]
+        self.freeze = np.array([c.freeze_when_saturated for c in controllers])
+        self.kp, self.kd, self.ki = a(lambda c: c.kp), a(lambda c: c.kd), a(lambda c: c.ki)
+        self.E, self.ri, self.lm = a(lambda c: c.E), a(lambda c: c.ref_integral), a(lambda c: c.lm)
+        self.e1 = self.e2 = self.s = self.xd1 = np.zeros(len(controllers))
+
+    def output(self, xd1, xd2, xd2_dot, x1, x2):
+        """SlidingModePID.output over lanes."""
+        e1 = xd1 - x1
+        e2 = xd2 - x2
+        E, lam = self.E, self.lam
+        s = e2 + 2.0 * lam * e1 + self.lam2 * E
+        self.e1, self.e2, self.s, self.xd1 = e1, e2, s, xd1
+        self.lm = np.where(
+            self.eq23, self.mp * np.abs(xd1) + self.md * np.abs(xd2) + self.mi * np.abs(self.ri), self.lm
+        )
+        phi = self.phi
+        sgn = np.where(s > 0.0, 1.0, -1.0)
+        layer = np.where((-phi < s) & (s < phi), s / np.where(phi > 0.0, phi, 1.0), sgn)
+        switch = np.where(phi > 0.0, layer, np.where(s == 0.0, 0.0, sgn))
+        u_pid = self.kp * e1 + self.kd * e2 + self.ki * E
+        u_r = xd2_dot + 2.0 * lam * e2 + self.lam2 * e1 + (self.k_sum + self.lm) * switch
+        return u_pid + u_r
+
+    def update(self, saturated) -> None:
+        """SlidingModePID.update over lanes."""
+        dt = self.dt
+        self.ri = self.ri + dt * self.xd1
+        hold = saturated & self.freeze
+        e1, e2, E, s = self.e1, self.e2, self.E, self.s
+        se = np.where(np.abs(s) >= self.dz, self.sign * s, 0.0)
+        sigma = self.sigma
+        leak = sigma > 0.0
+        kp = np.where(
+            leak, self.kp + dt * self.gp * (se * e1 - sigma * (self.kp - self.kp0)), self.kp + dt * self.gp * se * e1
+        )
+        kd = np.where(
+            leak, self.kd + dt * self.gd * (se * e2 - sigma * (self.kd - self.kd0)), self.kd + dt * self.gd * se * e2
+        )
+        ki = np.where(
+            leak, self.ki + dt * self.gi * (se * E - sigma * (self.ki - self.ki0)), self.ki + dt * self.gi * se * E
+        )
+        (plo, phi_), (dlo, dhi), (ilo, ihi) = self.bounds
+        proj = self.proj
+        kp = np.where(proj, np.minimum(np.maximum(kp, plo), phi_), kp)
+        kd = np.where(proj, np.minimum(np.maximum(kd, dlo), dhi), kd)
+        ki = np.where(proj, np.minimum(np.maximum(ki, ilo), ihi), ki)
+        adapting = self.adapt & ~hold
+        self.kp = np.where(adapting, kp, self.kp)
+        self.kd = np.where(adapting, kd, self.kd)
+        self.ki = np.where(adapting, ki, self.ki)
+        self.E = np.where(hold, E, E + dt * e1)
+
+
+def _inverse_moment(m, a, b):
+    """rotor.inverse_moment_curve over lanes."""
+    return 2.0 * m / (b + np.sqrt(b * b + 4.0 * a * np.abs(m)))
+
+
+def run_batch(scenarios: list[Scenario]) -> list[Trajectory]:
+    """The runs of ``scenarios`` (all batchable, all of one shape) in lockstep; one trajectory per lane."""
+    if not scenarios:
+        return []
+    first = shape(scenarios[0])
+    if any(not batchable(s) or shape(s) != first for s in scenarios):
+        raise ValueError("run_batch takes batchable scenarios of one shape (see batchable, shape)")
+    n_steps, dt, h, actuation, friction, vs = first
+    rotor = actuation == "rotor"
+    n = len(scenarios)
+    plants = [make_plant(s) for s in scenarios]
+    for s, plant in zip(scenarios, plants):
+        plant.reset(s.initial)
+    policies = [ClosedLoop(s, plant) for s, plant in zip(scenarios, plants)]
+    law = {"yaw": _Lanes([p.yaw for p in policies]), "pitch": _Lanes([p.pitch for p in policies])}
+    par = {k: np.array([getattr(s.params, k) for s in scenarios], dtype=float) for k in _PARAMS}
+    iy = np.array([p.actuation.inertia_yaw for p in policies])
+    ip = np.array([p.actuation.inertia_pitch for p in policies])
+    if rotor:
+        main_gain = np.array([p.actuation.main_motor.gain for p in policies])
+        tail_gain = np.array([p.actuation.tail_motor.gain for p in policies])
+        u_max = np.array([p.actuation.u_max for p in policies])
+    x = [np.array([plant.state[i] for plant in plants], dtype=float) for i in range(7)]  # psi .. MR
+    refs = {}
+    for axis in AXES:
+        start = [plant.observe()[0 if axis == "yaw" else 1] for plant in plants]
+        consts = [AxisReference(getattr(s.reference, axis), y0, dt, axis).constant for s, y0 in zip(scenarios, start)]
+        refs[axis] = [np.array([c[i] for c in consts], dtype=float) for i in range(3)]
+    max_angle = np.array([s.run.max_abs_angle for s in scenarios])
+    max_rate = np.array([s.run.max_abs_rate for s in scenarios])
+
+    if friction == "sign":
+        sgn = np.sign
+    elif friction == "smooth":
+
+        def sgn(v):
+            return np.tanh(v / vs)
+    else:
+
+        def sgn(v):
+            return np.zeros_like(v)
+
+    a1, b1, a2, b2 = par["a1"], par["b1"], par["a2"], par["b2"]
+
+    def f(state, u1, u2):
+        """AnalyticPlant.derivatives over lanes (ideal loop: no external moment)."""
+        psi, dpsi, phi, dphi, tau1, tau2, mr = state
+        m1 = (a1 * np.abs(tau1) + b1) * tau1
+        m2 = (a2 * np.abs(tau2) + b2) * tau2
+        if rotor:
+            dtau1 = (par["k1"] * u1 - par["T10"] * tau1) / par["T11"]
+            dtau2 = (par["k2"] * u2 - par["T20"] * tau2) / par["T21"]
+        else:
+            dtau1 = dtau2 = 0.0
+        dmr = (-mr + par["kc"] * tau1 + par["kc"] * par["T0"] * dtau1) / par["Tp"]
+        ddpsi = (
+            m1
+            - par["Mg"] * np.sin(psi)
+            - par["B1_pitch"] * dpsi
+            - par["B2_pitch"] * sgn(dpsi)
+            - par["Kgy"] * m1 * dphi * np.cos(psi)
+            + 0.0
+        ) / par["I1"]
+        ddphi = (m2 - par["B1_yaw"] * dphi - par["B2_yaw"] * sgn(dphi) - mr + 0.0) / par["I2"]
+        failed[:] |= np.isinf(psi)  # math.sin(inf) raises in the serial plant: a plant failure there
+        return dpsi, ddpsi, dphi, ddphi, dtau1, dtau2, dmr
+
+    k = substeps(dt, h)
+    columns = ("yaw", "pitch", "u_tail", "u_main")
+    rec = {c: np.empty((n_steps, n)) for c in columns}
+    rec.update({c: np.empty((n_steps, n), dtype=bool) for c in ("sat_tail", "sat_main")})
+    gains = [f"{g}_{axis}" for axis in AXES for g in ("kp", "kd", "ki")]
+    last = {g: np.full(n, np.nan) for g in gains}  # the gains used in each lane's last kept row
+    rows = np.full(n, n_steps)  # rows kept per lane
+    diverged: list[dict | None] = [None] * n
+    alive = np.ones(n, dtype=bool)
+    failed = np.zeros(n, dtype=bool)
+    u1 = np.zeros(n)
+    u2 = np.zeros(n)
+    ly, lp = law["yaw"], law["pitch"]
+    with np.errstate(all="ignore"):  # lanes past their end compute garbage that is never kept
+        for step in range(n_steps + 1):
+            t = step * dt
+            yaw, pitch, yaw_rate, pitch_rate = x[2], x[0], x[3], x[1]
+            ok = (
+                (np.abs(yaw) <= max_angle)
+                & (np.abs(pitch) <= max_angle)
+                & (np.abs(yaw_rate) <= max_rate)
+                & (np.abs(pitch_rate) <= max_rate)
+            )
+            for i in np.flatnonzero(alive & ~ok):
+                state = {"yaw": yaw[i], "pitch": pitch[i], "yaw_rate": yaw_rate[i], "pitch_rate": pitch_rate[i]}
+                run = scenarios[i].run
+                v = (float(yaw[i]), float(pitch[i]), float(yaw_rate[i]), float(pitch_rate[i]))
+                diverged[i] = _failure(t, step, _bound_violation(run, *v), {k_: float(v_) for k_, v_ in state.items()})
+                rows[i] = step
+                alive[i] = False
+            if step == n_steps or not alive.any():
+                break
+            v_yaw = ly.output(*refs["yaw"], yaw, yaw_rate)
+            v_pitch = lp.output(*refs["pitch"], pitch, pitch_rate)
+            if rotor:
+                um = _inverse_moment(ip * v_pitch, a1, b1) / main_gain
+                sat_main = ~((-u_max <= um) & (um <= u_max))
+                um = np.where(sat_main, np.where(um > 0.0, u_max, -u_max), um)
+                ut = _inverse_moment(iy * v_yaw, a2, b2) / tail_gain
+                sat_tail = ~((-u_max <= ut) & (ut <= u_max))
+                ut = np.where(sat_tail, np.where(ut > 0.0, u_max, -u_max), ut)
+            else:
+                ut, um = iy * v_yaw, ip * v_pitch
+                sat_tail = sat_main = np.zeros(n, dtype=bool)
+            row = rec
+            row["yaw"][step], row["pitch"][step], row["u_tail"][step], row["u_main"][step] = yaw, pitch, ut, um
+            row["sat_tail"][step], row["sat_main"][step] = sat_tail, sat_main
+            before = {g: v.copy() for g, v in last.items()}  # a lane whose plant fails keeps its previous row's
+            for name, lane in (("yaw", ly), ("pitch", lp)):
+                for g, value in (("kp", lane.kp), ("kd", lane.kd), ("ki", lane.ki)):
+                    np.copyto(last[f"{g}_{name}"], value, where=alive)
+            ly.update(sat_tail)
+            lp.update(sat_main)
+            # AnalyticPlant.step
+            if rotor:
+                u1, u2 = um, ut
+            else:
+                tau1 = _inverse_moment(um, a1, b1)
+                x[6] = x[6] + par["kc"] * par["T0"] / par["Tp"] * (tau1 - x[4])
+                x[4] = tau1
+                x[5] = _inverse_moment(ut, a2, b2)
+            failed[:] = False
+            for _ in range(k):
+                k1 = f(x, u1, u2)
+                k2 = f([xi + 0.5 * h * ki for xi, ki in zip(x, k1)], u1, u2)
+                k3 = f([xi + 0.5 * h * ki for xi, ki in zip(x, k2)], u1, u2)
+                k4 = f([xi + h * ki for xi, ki in zip(x, k3)], u1, u2)
+                h6 = h / 6.0
+                x = [xi + h6 * (a + 2.0 * b + 2.0 * c + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4)]
+            for i in np.flatnonzero(alive & failed):
+                for g in gains:
+                    last[g][i] = before[g][i]
+                diverged[i] = _failure(t, step, f"the plant failed at t = {t:.6g} s: math domain error")
+                rows[i] = step
+                alive[i] = False
+    out = []
+    times = np.arange(n_steps) * dt
+    for i, s in enumerate(scenarios):
+        m = int(rows[i])
+        arrays = {"t": times[:m].copy()}
+        for axis in AXES:
+            arrays[f"{axis}_ref"] = np.full(m, refs[axis][0][i])
+        for c in (*columns, "sat_tail", "sat_main"):
+            arrays[c] = rec[c][:m, i].astype(float)
+        for g in gains:  # the last row's only: what the metrics' final gains read
+            arrays[g] = last[g][i : i + 1].copy() if m else np.empty(0)
+        meta = {"scenario": to_dict(s), "diverged": diverged[i], "mode": "closed-loop", "engine": "batch"}
+        out.append(Trajectory(arrays, meta))
+    return out

@@ -1,0 +1,83 @@
+"""The batch engine (smpid_mujoco.batch): lane i of a batch equals the serial simulate of its scenario —
+every column it returns, its length and its divergence record — over a grid of options, with lanes that
+differ in parameters, initial states, set-points and the law's settings within one batch."""
+
+import numpy as np
+import pytest
+
+from smpid_mujoco.batch import batchable, run_batch
+from smpid_mujoco.loop import simulate
+from smpid_mujoco.scenarios import load
+
+OPTIONS = {
+    "paper": {},
+    "boundary-layer+conditional-integration+projection+eq23": {
+        "controller": {
+            "yaw": {"boundary_layer": 0.05, "conditional_integration": True},
+            "pitch": {"projection": True, "lm_mode": "eq23"},
+        }
+    },
+    "sigma+dead-zone+printed-sign": {
+        "controller": {"yaw": {"sigma": 0.5, "dead_zone": 0.01}, "pitch": {"update_sign": "printed"}}
+    },
+    "adaptation-off+lam+gains": {
+        "controller": {"yaw": {"adaptation": False, "lam": 12.0}, "pitch": {"kp0": 2.0, "gamma_d": 3.0}}
+    },
+    "no-coulomb-friction+substeps": {"plant": {"friction": "none"}, "run": {"physics_step": 0.0005}},
+    "smooth-friction": {"plant": {"friction": "smooth"}},
+    "diverging-at-rate-0.3": {"run": {"max_abs_rate": 0.3}},
+}
+KINDS = ("smpid", "fixed-gains", "smc", "boundary-layer")
+
+
+def lanes(actuation: str, option: dict, n: int = 6) -> list:
+    rng = np.random.default_rng(abs(hash((actuation, str(option)))) % 2**32)
+    out = []
+    for i in range(n):
+        lane = {
+            "plant": {"kind": "analytic", "actuation": actuation},
+            "run": {"duration": 3.0},
+            "params": {"I1": 0.068 * (1 + 0.2 * rng.uniform(-1, 1)), "kc": rng.uniform(-0.24, 0.24)},
+            "initial": {"pitch": rng.uniform(-0.1, 0.1), "yaw_rate": rng.uniform(-0.05, 0.05)},
+            "reference": {"yaw": {"setpoint": rng.uniform(-0.5, 0.5)}},
+            "controller": {"kind": KINDS[i % len(KINDS)], "pitch": {"lam": 30.0 * (1 + 0.5 * rng.uniform(-1, 1))}},
+        }
+        out.append(load("paper", [lane, option]))
+    return out
+
+
+@pytest.mark.parametrize("actuation", ["torque", "rotor"])
+@pytest.mark.parametrize("name", OPTIONS)
+def test_every_lane_equals_the_serial_run_of_its_scenario(actuation, name):
+    scenarios = lanes(actuation, OPTIONS[name])
+    assert all(batchable(s) for s in scenarios)
+    for lane, s in zip(run_batch(scenarios), scenarios):
+        serial = simulate(s)
+        assert len(lane) == len(serial) and lane.diverged == serial.diverged
+        for column, values in lane.arrays.items():
+            expected = serial[column] if column in ("t", "yaw_ref", "pitch_ref") or len(values) == len(lane) else None
+            if expected is None:  # the gains: the last row's only
+                expected = serial[column][-1:]
+            if s.plant.friction == "smooth":  # numpy's tanh and math.tanh differ in the last bit
+                np.testing.assert_allclose(values, expected, rtol=0, atol=1e-12, err_msg=column)
+            else:
+                np.testing.assert_array_equal(values, expected, err_msg=column)
+    if "diverging" in name:
+        assert any(lane.diverged for lane in run_batch(scenarios))
+
+
+def test_what_a_batch_cannot_take_is_said_and_refused():
+    base = [{"plant": {"kind": "analytic"}}]
+    assert batchable(load("paper", base))
+    for change in (
+        {"controller": {"kind": "pid"}},
+        {"plant": {"kind": "mujoco"}},
+        {"plant": {"model": "rotondo2013", "actuation": "rotor"}},
+        {"controller": {"gravity_feedforward": True}},
+        {"sensors": {"noise_yaw": 1e-3}},
+        {"reference": {"pitch": {"prefilter": 2.0}}},
+        {"disturbance": {"yaw": {"step_value": 0.01}}},
+    ):
+        assert not batchable(load("paper", [*base, change])), change
+    with pytest.raises(ValueError, match="one shape"):
+        run_batch([load("paper", base), load("paper", [*base, {"run": {"duration": 1.0}}])])
