@@ -526,6 +526,27 @@ MUTANTS = [
         "test_batch",
     ),
     (
+        M + "batch_kernel.py",
+        "    s = e2 + 2.0 * lam * e1 + c[LAM2] * E\n",
+        "    s = e2 + 2.0 * lam * e1\n",
+        "batch kernel: the sliding variable without its integral term",
+        "test_batch",
+    ),
+    (
+        M + "batch_kernel.py",
+        "        kd += dt * c[GD] * se * e2\n",
+        "        kd += dt * c[GD] * se * e1\n",
+        "batch kernel: kd adapted on e1",
+        "test_batch",
+    ),
+    (
+        M + "batch_kernel.py",
+        "                mr += kc * T0 / Tp * (t1 - tau1)\n",
+        "                mr += kc * T0 * (t1 - tau1)\n",
+        "batch kernel: the lead impulse without its 1/Tp",
+        "test_batch",
+    ),
+    (
         M + "campaign/spec.py",
         "spawn_key=(case, zlib.crc32(name.encode()))",
         "spawn_key=(zlib.crc32(name.encode()),)",

@@ -1,4 +1,8 @@
-"""Many runs in lockstep: the loop over lanes, vectorised with numpy (the analytic part of the batch engine).
+"""Many runs in lockstep: the loop over lanes (the analytic part of the batch engine).
+
+Two kernels run the lanes: ``numba`` (smpid_mujoco/batch_kernel.py, compiled, lane after lane; the
+``batch`` extra — used where numba is installed) and ``numpy`` (below: every lane's step at once, as
+arrays). Both are pinned to the serial loop by tests/test_batch.py.
 
 The lanes of a batch are runs of one shape — the same steps, control period, physics step, actuation and
 friction law — that may differ in everything else numeric: parameter set, initial state, set-points and
@@ -15,15 +19,16 @@ of its variants (smpid, fixed-gains, smc, boundary-layer) on both axes, no feed-
 compensation, constant set-points, no real-machine condition. Anything else runs serially. A lane
 returns the columns the campaign's metrics and verdict read, as a :class:`~smpid_mujoco.trajectory.Trajectory`:
 t, the angles, their references, the inputs applied and the saturation flags per row, and the gains of
-the last row only (kp_yaw ... ki_pitch, one value each: a run's final gains), so that a lane holds
-34 bytes per step.
+the last row only (kp_yaw ... ki_pitch, one value each: a run's final gains); its meta holds only the
+control period and the divergence record (what the metrics read).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .config import to_dict
+from .batch_kernel import LAW
+from .batch_kernel import kernel as compiled
 from .controller import SlidingModePID
 from .loop import ClosedLoop, _bound_violation, _failure, make_plant
 from .plants.base import substeps
@@ -139,10 +144,35 @@ def _inverse_moment(m, a, b):
     return 2.0 * m / (b + np.sqrt(b * b + 4.0 * a * np.abs(m)))
 
 
-def run_batch(scenarios: list[Scenario]) -> list[Trajectory]:
-    """The runs of ``scenarios`` (all batchable, all of one shape) in lockstep; one trajectory per lane."""
+def _law_table(controllers: list[SlidingModePID]) -> np.ndarray:
+    """(lane, batch_kernel.LAW) for one axis: the law's constants and initial state, as the kernel reads them."""
+
+    def row(c: SlidingModePID) -> list[float]:
+        (plo, phi_hi), (dlo, dhi), (ilo, ihi) = c.bounds
+        values = dict(
+            lam=c.lam, lam2=c.lam2, k_sum=c.k_sum, phi=c.phi, eq23=c.eq23, mp=c.abs_max[0], md=c.abs_max[1],
+            mi=c.abs_max[2], dt=c.dt, adapt=c.config.adaptation, sign=c.sign, dz=c.dead_zone, sigma=c.sigma,
+            gp=c.gamma_p, gd=c.gamma_d, gi=c.gamma_i, kp0=c.config.kp0, kd0=c.config.kd0, ki0=c.config.ki0,
+            proj=c.projection, plo=plo, phi_hi=phi_hi, dlo=dlo, dhi=dhi, ilo=ilo, ihi=ihi,
+            freeze=c.freeze_when_saturated, kp=c.kp, kd=c.kd, ki=c.ki, E=c.E, ri=c.ref_integral, lm=c.lm,
+        )  # fmt: skip
+        return [float(values[name]) for name in LAW]
+
+    return np.array([row(c) for c in controllers], dtype=float)
+
+
+def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajectory]:
+    """The runs of ``scenarios`` (all batchable, all of one shape) in lockstep; one trajectory per lane.
+
+    ``kernel``: "numba" (batch_kernel, compiled; the ``batch`` extra), "numpy" (the lanes as arrays,
+    step by step), or "auto" (numba where it is installed)."""
     if not scenarios:
         return []
+    if kernel not in ("auto", "numba", "numpy"):
+        raise ValueError(f"kernel must be auto, numba or numpy, not {kernel!r}")
+    if kernel == "numba" and compiled is None:
+        raise ImportError("the numba kernel needs numba: pip install 'smpid-mujoco[batch]'")
+    use_numba = compiled is not None and kernel != "numpy"
     first = shape(scenarios[0])
     if any(not batchable(s) or shape(s) != first for s in scenarios):
         raise ValueError("run_batch takes batchable scenarios of one shape (see batchable, shape)")
@@ -207,6 +237,8 @@ def run_batch(scenarios: list[Scenario]) -> list[Trajectory]:
         return dpsi, ddpsi, dphi, ddphi, dtau1, dtau2, dmr
 
     k = substeps(dt, h)
+    if use_numba:
+        return _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, first, k)
     columns = ("yaw", "pitch", "u_tail", "u_main")
     rec = {c: np.empty((n_steps, n)) for c in columns}
     rec.update({c: np.empty((n_steps, n), dtype=bool) for c in ("sat_tail", "sat_main")})
@@ -283,7 +315,7 @@ def run_batch(scenarios: list[Scenario]) -> list[Trajectory]:
                 alive[i] = False
     out = []
     times = np.arange(n_steps) * dt
-    for i, s in enumerate(scenarios):
+    for i in range(len(scenarios)):
         m = int(rows[i])
         arrays = {"t": times[:m].copy()}
         for axis in AXES:
@@ -292,6 +324,53 @@ def run_batch(scenarios: list[Scenario]) -> list[Trajectory]:
             arrays[c] = rec[c][:m, i].astype(float)
         for g in gains:  # the last row's only: what the metrics' final gains read
             arrays[g] = last[g][i : i + 1].copy() if m else np.empty(0)
-        meta = {"scenario": to_dict(s), "diverged": diverged[i], "mode": "closed-loop", "engine": "batch"}
+        meta = {"scenario": {"run": {"control_period": dt}}, "diverged": diverged[i], "mode": "closed-loop"}
+        out.append(Trajectory(arrays, meta))
+    return out
+
+
+def _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, first, k) -> list[Trajectory]:
+    """run_batch through batch_kernel's compiled loop: the same lanes, the same trajectories."""
+    n_steps, dt, h, actuation, friction, vs = first
+    rotor = actuation == "rotor"
+    n = len(scenarios)
+    P = np.column_stack([par[name] for name in _PARAMS])
+    law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
+    if rotor:
+        gains = [(p.actuation.main_motor.gain, p.actuation.tail_motor.gain, p.actuation.u_max) for p in policies]
+    else:
+        gains = [(1.0, 1.0, 0.0)] * n
+    act = np.array([(p.actuation.inertia_yaw, p.actuation.inertia_pitch, *g) for p, g in zip(policies, gains)])
+    x0 = np.array([plant.state for plant in plants], dtype=float)
+    ref = np.stack([np.column_stack(refs[axis]) for axis in AXES])
+    bounds = np.column_stack([max_angle, max_rate])
+    rec = np.empty((n, 6, n_steps))
+    last = np.full((n, 6), np.nan)
+    rows = np.empty(n, dtype=np.int64)
+    status = np.empty(n, dtype=np.int64)
+    at = np.zeros((n, 4))
+    friction_code = {"sign": 0, "smooth": 1, "none": 2}[friction]
+    compiled(n_steps, dt, h, k, rotor, friction_code, vs, P, law, act, x0, ref, bounds, rec, last, rows, status, at)
+    times = np.arange(n_steps) * dt
+    out = []
+    for i, s in enumerate(scenarios):
+        m = int(rows[i])
+        t = m * dt
+        diverged = None
+        if status[i] == 1:
+            v = tuple(float(x) for x in at[i])
+            diverged = _failure(
+                t, m, _bound_violation(s.run, *v), dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), v))
+            )
+        elif status[i] == 2:
+            diverged = _failure(t, m, f"the plant failed at t = {t:.6g} s: math domain error")
+        arrays = {"t": times[:m].copy()}
+        for axis in AXES:
+            arrays[f"{axis}_ref"] = np.full(m, refs[axis][0][i])
+        for j, c in enumerate(("yaw", "pitch", "u_tail", "u_main", "sat_tail", "sat_main")):
+            arrays[c] = rec[i, j, :m]  # a view: the lane's block of one array
+        for j, g in enumerate(f"{g}_{axis}" for axis in AXES for g in ("kp", "kd", "ki")):
+            arrays[g] = last[i, j : j + 1].copy() if m else np.empty(0)
+        meta = {"scenario": {"run": {"control_period": dt}}, "diverged": diverged, "mode": "closed-loop"}
         out.append(Trajectory(arrays, meta))
     return out

@@ -46,24 +46,28 @@ def lanes(actuation: str, option: dict, n: int = 6) -> list:
     return out
 
 
+@pytest.mark.parametrize("kernel", ["numpy", "numba"])
 @pytest.mark.parametrize("actuation", ["torque", "rotor"])
 @pytest.mark.parametrize("name", OPTIONS)
-def test_every_lane_equals_the_serial_run_of_its_scenario(actuation, name):
+def test_every_lane_equals_the_serial_run_of_its_scenario(actuation, name, kernel):
+    if kernel == "numba":
+        pytest.importorskip("numba")  # the batch extra; make test installs it
     scenarios = lanes(actuation, OPTIONS[name])
     assert all(batchable(s) for s in scenarios)
-    for lane, s in zip(run_batch(scenarios), scenarios):
+    batch = run_batch(scenarios, kernel=kernel)
+    for lane, s in zip(batch, scenarios):
         serial = simulate(s)
         assert len(lane) == len(serial) and lane.diverged == serial.diverged
         for column, values in lane.arrays.items():
             expected = serial[column] if column in ("t", "yaw_ref", "pitch_ref") or len(values) == len(lane) else None
             if expected is None:  # the gains: the last row's only
                 expected = serial[column][-1:]
-            if s.plant.friction == "smooth":  # numpy's tanh and math.tanh differ in the last bit
+            if s.plant.friction == "smooth" and kernel == "numpy":  # numpy's tanh and math.tanh: the last bit
                 np.testing.assert_allclose(values, expected, rtol=0, atol=1e-12, err_msg=column)
             else:
                 np.testing.assert_array_equal(values, expected, err_msg=column)
     if "diverging" in name:
-        assert any(lane.diverged for lane in run_batch(scenarios))
+        assert any(lane.diverged for lane in batch)
 
 
 def test_what_a_batch_cannot_take_is_said_and_refused():

@@ -271,7 +271,8 @@ def test_set_fixes_fields_and_integer_draws_are_whole_numbers_in_range(tmp_path)
 def test_the_readme_study_runs_reduced(tmp_path, name):
     """The study's campaign files (campaigns/) as shipped, reduced to 2 draws and 5 s runs."""
     text = (ROOT / "campaigns" / f"{name}.toml").read_text().replace("cases = 1000", "cases = 2")
-    (tmp_path / f"{name}.toml").write_text(text.replace("[set]\n", "[set]\nrun.duration = 5.0\n"))
+    text = text.replace("[set]\n", "[set]\nrun.duration = 5.0\n").replace("settle_by = 15.0", "settle_by = 4.0")
+    (tmp_path / f"{name}.toml").write_text(text)
     result = sweep(load_campaign(tmp_path / f"{name}.toml"), tmp_path / "out", engine_name="serial", quiet=True)
     assert result.table.num_rows == 6 and [e["runs"] for e in result.summary] == [2, 2, 2]
     assert {"cases.parquet", "summary.md", "summary.png", "worst.rrd"} <= set(os.listdir(tmp_path / "out"))

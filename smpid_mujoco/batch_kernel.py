@@ -1,0 +1,204 @@
+"""The batch engine's compiled kernel: the lanes of smpid_mujoco.batch one after another in numba.
+
+The same arithmetic as batch.py's numpy path — the serial loop's, expression by expression (controller
+.SlidingModePID.output/update, actuation.TorqueActuation/RotorActuation.apply without feed-forwards,
+plants.analytic.AnalyticPlant.step with its RK4 substeps) — written per lane with scalars, compiled by
+numba (the ``batch`` extra) where it is installed. Lane-major: each lane runs its whole loop before the
+next, so no lane waits on another. numba compiles without fast-math, so every operation rounds as
+CPython's does, and math.sin/cos/tanh call the same C library: tests/test_batch.py holds both paths to
+the serial runs. ``kernel`` is None where numba is not installed (the numpy path then runs).
+"""
+
+from __future__ import annotations
+
+import math
+
+try:
+    from numba import njit
+except ImportError:  # the numpy path of batch.py runs instead
+    njit = None
+
+# the columns of the law's table, per axis and lane (batch._law_table); numba reads these ints as constants
+LAW = (
+    "lam", "lam2", "k_sum", "phi", "eq23", "mp", "md", "mi", "dt", "adapt", "sign", "dz", "sigma",
+    "gp", "gd", "gi", "kp0", "kd0", "ki0", "proj", "plo", "phi_hi", "dlo", "dhi", "ilo", "ihi", "freeze",
+    "kp", "kd", "ki", "E", "ri", "lm",
+)  # fmt: skip
+(LAM, LAM2, K_SUM, PHI, EQ23, MP, MD, MI, DT, ADAPT, SIGN, DZ, SIGMA, GP, GD, GI, KP0, KD0, KI0, PROJ, PLO,
+ PHI_HI, DLO, DHI, ILO, IHI, FREEZE, KP, KD, KI, E0, RI, LM) = range(len(LAW))  # fmt: skip
+
+
+def _output(c, kp, kd, ki, E, ri, lm, xd1, xd2, xd2_dot, x1, x2):
+    """SlidingModePID.output for one lane and axis: (v, e1, e2, s, lm)."""
+    e1 = xd1 - x1
+    e2 = xd2 - x2
+    lam = c[LAM]
+    s = e2 + 2.0 * lam * e1 + c[LAM2] * E
+    if c[EQ23] != 0.0:
+        lm = c[MP] * abs(xd1) + c[MD] * abs(xd2) + c[MI] * abs(ri)
+    ph = c[PHI]
+    if ph > 0.0:
+        switch = s / ph if -ph < s < ph else (1.0 if s > 0.0 else -1.0)
+    else:
+        switch = 0.0 if s == 0.0 else (1.0 if s > 0.0 else -1.0)
+    u_pid = kp * e1 + kd * e2 + ki * E
+    u_r = xd2_dot + 2.0 * lam * e2 + c[LAM2] * e1 + (c[K_SUM] + lm) * switch
+    return u_pid + u_r, e1, e2, s, lm
+
+
+def _update(c, kp, kd, ki, E, ri, e1, e2, s, xd1, saturated):
+    """SlidingModePID.update for one lane and axis: (kp, kd, ki, E, ri)."""
+    dt = c[DT]
+    ri += dt * xd1
+    if saturated and c[FREEZE] != 0.0:
+        return kp, kd, ki, E, ri
+    if c[ADAPT] == 0.0:
+        return kp, kd, ki, E + dt * e1, ri
+    se = c[SIGN] * s if abs(s) >= c[DZ] else 0.0
+    sigma = c[SIGMA]
+    if sigma > 0.0:
+        kp += dt * c[GP] * (se * e1 - sigma * (kp - c[KP0]))
+        kd += dt * c[GD] * (se * e2 - sigma * (kd - c[KD0]))
+        ki += dt * c[GI] * (se * E - sigma * (ki - c[KI0]))
+    else:
+        kp += dt * c[GP] * se * e1
+        kd += dt * c[GD] * se * e2
+        ki += dt * c[GI] * se * E
+    if c[PROJ] != 0.0:
+        kp = min(max(kp, c[PLO]), c[PHI_HI])
+        kd = min(max(kd, c[DLO]), c[DHI])
+        ki = min(max(ki, c[ILO]), c[IHI])
+    return kp, kd, ki, E + dt * e1, ri
+
+
+def _voltage(m, a, b, gain, u_max):
+    """RotorActuation: the inverse moment curve over the motor gain, clipped: (u, saturated)."""
+    u = 2.0 * m / (b + math.sqrt(b * b + 4.0 * a * abs(m))) / gain
+    if -u_max <= u <= u_max:
+        return u, False
+    return (u_max if u > 0.0 else -u_max), True
+
+
+def _derivatives(p, rotor, friction, vs, u1, u2, q, dq, w, dw, r1, r2, cr):
+    """AnalyticPlant.derivatives for one lane: the 7 rates, and whether math.sin would have raised."""
+    a1, b1, a2, b2 = p[2], p[3], p[4], p[5]
+    m1 = (a1 * abs(r1) + b1) * r1
+    m2 = (a2 * abs(r2) + b2) * r2
+    if rotor:
+        dr1 = (p[12] * u1 - p[14] * r1) / p[13]
+        dr2 = (p[15] * u2 - p[17] * r2) / p[16]
+    else:
+        dr1 = dr2 = 0.0
+    kc, T0, Tp = p[18], p[19], p[20]
+    dcr = (-cr + kc * r1 + kc * T0 * dr1) / Tp
+    if friction == 0:
+        fq = 0.0 if dq == 0.0 else math.copysign(1.0, dq)
+        fw = 0.0 if dw == 0.0 else math.copysign(1.0, dw)
+    elif friction == 1:
+        fq, fw = math.tanh(dq / vs), math.tanh(dw / vs)
+    else:
+        fq = fw = 0.0
+    ddq = (m1 - p[6] * math.sin(q) - p[7] * dq - p[8] * fq - p[11] * m1 * dw * math.cos(q) + 0.0) / p[0]
+    ddw = (m2 - p[9] * dw - p[10] * fw - cr + 0.0) / p[1]
+    return dq, ddq, dw, ddw, dr1, dr2, dcr, math.isinf(q)
+
+
+def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs, bounds, rec, last, rows, status, at):
+    """Every lane's loop. P: (lane, 21) parameters in batch._PARAMS order; law: (axis, lane, LAW);
+    act: (lane, 5) = inertia_yaw, inertia_pitch, main gain, tail gain, u_max; x0: (lane, 7) the state
+    [psi, psi', phi, phi', tau1, tau2, MR]; refs: (axis, lane, 3); bounds: (lane, 2) = max angle, rate.
+    Out: rec (lane, 6, step) = yaw, pitch, u_tail, u_main, sat_tail, sat_main; last (lane, 6) the gains of
+    the last kept row (kp, kd, ki yaw, then pitch); rows (lane) kept; status (lane) 0 ended, 1 left its
+    bounds, 2 plant failed; at (lane, 4) the state where it left them."""
+    n = P.shape[0]
+    half = 0.5 * h
+    h6 = h / 6.0
+    for i in range(n):
+        p = P[i]
+        cy, cp = law[0, i], law[1, i]
+        a1, b1, a2, b2 = p[2], p[3], p[4], p[5]
+        kc, T0, Tp = p[18], p[19], p[20]
+        iy, ip, main_gain, tail_gain, u_max = act[i, 0], act[i, 1], act[i, 2], act[i, 3], act[i, 4]
+        psi, dpsi, phi, dphi, tau1, tau2, mr = x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5], x0[i, 6]
+        max_angle, max_rate = bounds[i, 0], bounds[i, 1]
+        ykp, ykd, yki, yE, yri, ylm = cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM]
+        pkp, pkd, pki, pE, pri, plm = cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM]
+        ry, ry_d, ry_dd = refs[0, i, 0], refs[0, i, 1], refs[0, i, 2]
+        rp, rp_d, rp_dd = refs[1, i, 0], refs[1, i, 1], refs[1, i, 2]
+        u1 = 0.0
+        u2 = 0.0
+        rows[i] = n_steps
+        status[i] = 0
+        for step in range(n_steps + 1):
+            yaw, pitch, yaw_rate, pitch_rate = phi, psi, dphi, dpsi
+            if not (
+                abs(yaw) <= max_angle
+                and abs(pitch) <= max_angle
+                and abs(yaw_rate) <= max_rate
+                and abs(pitch_rate) <= max_rate
+            ):
+                rows[i] = step
+                status[i] = 1
+                at[i, 0], at[i, 1], at[i, 2], at[i, 3] = yaw, pitch, yaw_rate, pitch_rate
+                break
+            if step == n_steps:
+                break
+            v_yaw, ye1, ye2, ys, ylm = _output(cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, yaw, yaw_rate)
+            v_pitch, pe1, pe2, ps, plm = _output(cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, pitch, pitch_rate)
+            if rotor:  # pitch first, as RotorActuation.apply
+                um, sat_main = _voltage(ip * v_pitch, a1, b1, main_gain, u_max)
+                ut, sat_tail = _voltage(iy * v_yaw, a2, b2, tail_gain, u_max)
+            else:
+                ut, um = iy * v_yaw, ip * v_pitch
+                sat_tail = sat_main = False
+            r = rec[i]
+            r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
+            r[4, step] = 1.0 if sat_tail else 0.0
+            r[5, step] = 1.0 if sat_main else 0.0
+            gains = (ykp, ykd, yki, pkp, pkd, pki)  # the gains used in this row
+            ykp, ykd, yki, yE, yri = _update(cy, ykp, ykd, yki, yE, yri, ye1, ye2, ys, ry, sat_tail)
+            pkp, pkd, pki, pE, pri = _update(cp, pkp, pkd, pki, pE, pri, pe1, pe2, ps, rp, sat_main)
+            # ---- AnalyticPlant.step ----
+            if rotor:
+                u1, u2 = um, ut
+            else:
+                t1 = 2.0 * um / (b1 + math.sqrt(b1 * b1 + 4.0 * a1 * abs(um)))
+                mr += kc * T0 / Tp * (t1 - tau1)
+                tau1 = t1
+                tau2 = 2.0 * ut / (b2 + math.sqrt(b2 * b2 + 4.0 * a2 * abs(ut)))
+            failed = False
+            for _ in range(substeps):
+                x = (psi, dpsi, phi, dphi, tau1, tau2, mr)
+                a0, a_1, a_2, a_3, a_4, a_5, a_6, f1 = _derivatives(p, rotor, friction, vs, u1, u2, *x)
+                b0, b_1, b_2, b_3, b_4, b_5, b_6, f2 = _derivatives(
+                    p, rotor, friction, vs, u1, u2, x[0] + half * a0, x[1] + half * a_1, x[2] + half * a_2,
+                    x[3] + half * a_3, x[4] + half * a_4, x[5] + half * a_5, x[6] + half * a_6,
+                )  # fmt: skip
+                c0, c_1, c_2, c_3, c_4, c_5, c_6, f3 = _derivatives(
+                    p, rotor, friction, vs, u1, u2, x[0] + half * b0, x[1] + half * b_1, x[2] + half * b_2,
+                    x[3] + half * b_3, x[4] + half * b_4, x[5] + half * b_5, x[6] + half * b_6,
+                )  # fmt: skip
+                d0, d_1, d_2, d_3, d_4, d_5, d_6, f4 = _derivatives(
+                    p, rotor, friction, vs, u1, u2, x[0] + h * c0, x[1] + h * c_1, x[2] + h * c_2,
+                    x[3] + h * c_3, x[4] + h * c_4, x[5] + h * c_5, x[6] + h * c_6,
+                )  # fmt: skip
+                failed = failed or f1 or f2 or f3 or f4  # math.sin(inf) raises in the serial plant
+                psi = x[0] + h6 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
+                dpsi = x[1] + h6 * (a_1 + 2.0 * b_1 + 2.0 * c_1 + d_1)
+                phi = x[2] + h6 * (a_2 + 2.0 * b_2 + 2.0 * c_2 + d_2)
+                dphi = x[3] + h6 * (a_3 + 2.0 * b_3 + 2.0 * c_3 + d_3)
+                tau1 = x[4] + h6 * (a_4 + 2.0 * b_4 + 2.0 * c_4 + d_4)
+                tau2 = x[5] + h6 * (a_5 + 2.0 * b_5 + 2.0 * c_5 + d_5)
+                mr = x[6] + h6 * (a_6 + 2.0 * b_6 + 2.0 * c_6 + d_6)
+            if failed:
+                rows[i] = step
+                status[i] = 2
+                break
+            last[i, 0], last[i, 1], last[i, 2], last[i, 3], last[i, 4], last[i, 5] = gains
+
+
+if njit is not None:
+    _output, _update, _voltage, _derivatives = (njit(cache=True)(f) for f in (_output, _update, _voltage, _derivatives))
+    kernel = njit(cache=True)(_lanes)
+else:
+    kernel = None
