@@ -134,6 +134,30 @@ def markdown(campaign: Campaign, summary: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _bins(campaign: Campaign, name: str, values: list) -> tuple[np.ndarray, np.ndarray, list[str] | None]:
+    """Each run's bin of a varied field — its choice's index, or its quintile — the bins' positions on
+    the figure's axis, and their labels (the choices; None for numbers)."""
+    dist = campaign.vary[name]
+    if dist.kind == "choice":
+        keys = list(dict.fromkeys(dist.args))
+        return np.array([keys.index(v) for v in values]), np.arange(len(keys)), [str(k) for k in keys]
+    x = np.asarray(values, dtype=float)
+    edges = np.quantile(x, np.linspace(0, 1, 6))
+    return np.clip(np.searchsorted(edges, x, side="right") - 1, 0, 4), 0.5 * (edges[:-1] + edges[1:]), None
+
+
+def _telling_fields(campaign: Campaign, data: dict) -> list[str]:
+    """The varied fields, those whose bins' success rates differ most first (what the figure shows)."""
+    ok = np.asarray(data["success"], dtype=float)
+
+    def spread(name: str) -> float:
+        bins = _bins(campaign, name, data[name])[0]
+        rates = [ok[bins == b].mean() for b in np.unique(bins)]
+        return max(rates) - min(rates) if rates else 0.0
+
+    return sorted(campaign.vary, key=lambda n: -spread(n))
+
+
 def figure(campaign: Campaign, table, summary: list[dict], path: Output) -> bool:
     """summary.png; False (and nothing written) without matplotlib."""
     try:
@@ -145,7 +169,7 @@ def figure(campaign: Campaign, table, summary: list[dict], path: Output) -> bool
         return False
     data = table.to_pydict()
     grid = np.asarray(data["grid"])
-    fields = list(campaign.vary)[:4]
+    fields = _telling_fields(campaign, data)[:4]
     cols = max(3, len(fields))
     fig, axes = plt.subplots(2, cols, figsize=(4.2 * cols, 7.5), squeeze=False)
     labels = [e["label"] for e in summary]
@@ -181,24 +205,14 @@ def figure(campaign: Campaign, table, summary: list[dict], path: Output) -> bool
             ax.axis("off")
             continue
         name = fields[col]
-        values = data[name]
+        bins, xs, ticks = _bins(campaign, name, data[name])
+        ok = np.asarray(data["success"], dtype=float)
         for g, label in enumerate(labels):
             rows = grid == g
-            v = [x for x, r in zip(values, rows) if r]
-            ok = np.asarray(data["success"])[rows]
-            if campaign.vary[name].kind == "choice":
-                keys = list(dict.fromkeys(campaign.vary[name].args))
-                xs = np.arange(len(keys))
-                ys = [100 * np.mean([s for x, s in zip(v, ok) if x == k]) if k in v else np.nan for k in keys]
-                ax.plot(xs, ys, "o-", color=f"C{g}", label=label)
-                ax.set_xticks(xs, [str(k) for k in keys], fontsize=7)
-            else:
-                x = np.asarray(v, dtype=float)
-                edges = np.quantile(x, np.linspace(0, 1, 6))
-                which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, 4)
-                centres = 0.5 * (edges[:-1] + edges[1:])
-                ys = [100 * ok[which == b].mean() if (which == b).any() else np.nan for b in range(5)]
-                ax.plot(centres, ys, "o-", color=f"C{g}", label=label)
+            ys = [100 * ok[rows & (bins == b)].mean() if (rows & (bins == b)).any() else np.nan for b in range(len(xs))]
+            ax.plot(xs, ys, "o-", color=f"C{g}", label=label)
+        if ticks is not None:
+            ax.set_xticks(xs, ticks, fontsize=7)
         ax.set_xlabel(name)
         ax.set_ylabel("success [%]")
         ax.set_ylim(-5, 105)
