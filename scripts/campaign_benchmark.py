@@ -65,6 +65,22 @@ def batch_rate(duration: float, lanes: int = 256) -> float:
     return lanes * scenarios[0].run.n_steps / (time.perf_counter() - t0)
 
 
+def physics_floor(nsim: int = 256, steps: int = 2000) -> float:
+    """Run-steps per second of bare open-loop mujoco.batch.Batch stepping of models/trms.xml, one thread
+    per core: what no closed loop on MuJoCo can beat (the issue's physics floor)."""
+    from mujoco.batch import Batch
+
+    from smpid_mujoco.model import compile_model
+    from smpid_mujoco.params import TRMSParams
+
+    batch = Batch(compile_model(TRMSParams()), nsim, nthread=os.cpu_count() or 1, persistent=True)
+    batch.step(nstep=1)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        batch.step(nstep=1)
+    return nsim * steps / (time.perf_counter() - t0)
+
+
 def engine_rate(kind: str, runs: int, duration: float, engine: str, workers: int | None, shard: int) -> float:
     c = campaign(kind, runs, duration, shard)
     with tempfile.TemporaryDirectory() as tmp:
@@ -74,7 +90,7 @@ def engine_rate(kind: str, runs: int, duration: float, engine: str, workers: int
     return runs * round(duration / 0.001) / wall
 
 
-def peak_rss(runs: int, duration: float) -> float:
+def peak_rss(runs: int, duration: float, engine: str = "batch") -> float:
     """Peak RSS [MB] of a whole sweep command's processes (the largest one, as /usr/bin/time reports)."""
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "c.toml"
@@ -87,6 +103,7 @@ def peak_rss(runs: int, duration: float) -> float:
             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
         )
         cmd = [sys.executable, "-m", "smpid_mujoco", "sweep", str(path), "--out", str(Path(tmp) / "o"), "--quiet"]
+        cmd += ["--engine", engine]
         out = subprocess.run([sys.executable, "-c", code, *cmd], capture_output=True, text=True, check=True)
         return int(out.stdout.split()[-1]) / 1024
 
@@ -108,6 +125,13 @@ def main() -> None:
         )
         steps = 10_000 * 10_000
         print(f"{kind:<8} 10,000 runs x 10 s on the local engine: {steps / local / 60:.1f} min (projected)")
+        if kind == "mujoco":
+            floor = physics_floor()
+            print(
+                f"mujoco   physics floor (bare mujoco.batch.Batch, {cores} threads): {floor / 1e3:7.1f} k run-steps/s; "
+                f"the local engine is {local / floor:.2f} x it (target >= 0.9 x); 10,000 x 10 s at the floor: "
+                f"{steps / floor / 60:.1f} min"
+            )
     one = serial_rate("analytic", args.duration)
     lane = batch_rate(args.duration)
     print(
@@ -126,8 +150,10 @@ def main() -> None:
         print(f"analytic, {engine} engine, {workers} worker(s): {rates[(engine, workers)] / 1e3:7.1f} k run-steps/s")
     for w in (1, 2):
         print(f"dask / local with {w} worker(s): {rates[('dask', w)] / rates[('local', w)]:.2f} x (target >= 0.9 x)")
-    print(f"peak RSS of a {4 * args.runs}-run sweep (largest process): {peak_rss(4 * args.runs, 0.5):.0f} MB "
-          "(target: bounded by the shard, <= 1 GB for 10,000 runs)")  # fmt: skip
+    t0 = time.perf_counter()
+    rss = peak_rss(10_000, 0.5)
+    print(f"a 10,000-run sweep of 0.5 s analytic runs, batch engine: {time.perf_counter() - t0:.0f} s, "
+          f"peak RSS {rss:.0f} MB (largest process; target <= 1 GB)")  # fmt: skip
 
 
 if __name__ == "__main__":

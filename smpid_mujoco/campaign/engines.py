@@ -44,33 +44,41 @@ def serial(campaign: Campaign, shards: list[int], progress: Callable[[int], None
         yield j, rows
 
 
-def local(campaign: Campaign, shards: list[int], progress: Callable[[int], None], workers: int | None = None, **_):
-    workers = workers or os.cpu_count() or 1
-    tasks = []  # (shard, first run, runs)
-    for j in shards:
-        r = _bounds(campaign, j)
-        tasks += [(j, range(a, min(a + TASK_RUNS, r.stop))) for a in range(r.start, r.stop, TASK_RUNS)]
-    waiting = {j: len(range(0, len(_bounds(campaign, j)), TASK_RUNS)) for j in shards}
-    parts: dict[int, dict[int, list]] = {j: {} for j in shards}
-    # spawn: workers import the package afresh (no fork of a process that may hold threads)
+def _pool(calls: list[tuple], workers: int | None) -> Iterator[tuple]:
+    """Each (key, function, args) call in a pool of worker processes; (key, result) as each finishes.
+
+    The workers are spawned (they import the package afresh: no fork of a process that may hold
+    threads) and leave Ctrl-C to the sweep, which stops the pool."""
+    size = min(workers or os.cpu_count() or 1, len(calls)) or 1
     context = multiprocessing.get_context("spawn")
-    size = min(workers, len(tasks)) or 1
     with ProcessPoolExecutor(max_workers=size, mp_context=context, initializer=_worker_init) as pool:
         try:
-            pending = {pool.submit(run_rows, campaign, r): (j, r) for j, r in tasks}
+            pending = {pool.submit(function, *args): key for key, function, args in calls}
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in done:
-                    j, r = pending.pop(fut)
-                    parts[j][r.start] = fut.result()
-                    progress(len(r))
-                    waiting[j] -= 1
-                    if waiting[j] == 0:  # the shard's tasks, put back in run order
-                        pieces = parts.pop(j)
-                        yield j, [row for start in sorted(pieces) for row in pieces[start]]
+                    yield pending.pop(fut), fut.result()
         except BaseException:
             pool.shutdown(wait=True, cancel_futures=True)
             raise
+
+
+def local(campaign: Campaign, shards: list[int], progress: Callable[[int], None], workers: int | None = None, **_):
+    calls = []  # ((shard, runs), run_rows, args)
+    for j in shards:
+        r = _bounds(campaign, j)
+        for a in range(r.start, r.stop, TASK_RUNS):
+            runs = range(a, min(a + TASK_RUNS, r.stop))
+            calls.append(((j, runs), run_rows, (campaign, runs)))
+    waiting = {j: len(range(0, len(_bounds(campaign, j)), TASK_RUNS)) for j in shards}
+    parts: dict[int, dict[int, list]] = {j: {} for j in shards}
+    for (j, runs), rows in _pool(calls, workers):
+        parts[j][runs.start] = rows
+        progress(len(runs))
+        waiting[j] -= 1
+        if waiting[j] == 0:  # the shard's tasks, put back in run order
+            pieces = parts.pop(j)
+            yield j, [row for start in sorted(pieces) for row in pieces[start]]
 
 
 def _worker_init() -> None:
@@ -121,21 +129,9 @@ def dask(
 
 
 def batch(campaign: Campaign, shards: list[int], progress: Callable[[int], None], workers: int | None = None, **_):
-    workers = workers or os.cpu_count() or 1
-    context = multiprocessing.get_context("spawn")
-    size = min(workers, len(shards)) or 1
-    with ProcessPoolExecutor(max_workers=size, mp_context=context, initializer=_worker_init) as pool:
-        try:
-            pending = {pool.submit(run_shard, campaign, j, True) for j in shards}
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    j, rows = fut.result()
-                    progress(len(rows))
-                    yield j, rows
-        except BaseException:
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
+    for j, (_, rows) in _pool([(j, run_shard, (campaign, j, True)) for j in shards], workers):
+        progress(len(rows))
+        yield j, rows
 
 
 def engine(name: str) -> Callable:
