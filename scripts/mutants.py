@@ -520,9 +520,16 @@ MUTANTS = [
     ),
     (
         M + "batch.py",
-        "                rows[i] = step\n                alive[i] = False\n            if step == n_steps",
-        "                rows[i] = step + 1\n                alive[i] = False\n            if step == n_steps",
+        "        rows[i] = step\n        alive[i] = False\n\n\ndef _inverse_moment",
+        "        rows[i] = step + 1\n        alive[i] = False\n\n\ndef _inverse_moment",
         "batch: a diverged lane keeps one row too many",
+        "test_batch",
+    ),
+    (
+        M + "batch.py",
+        "gyro = -kgy * um * (v[:, vy] + half * yaw_acc) * np.cos(q[:, qp] + half * v[:, vp])",
+        "gyro = -kgy * um * v[:, vy] * np.cos(q[:, qp] + half * v[:, vp])",
+        "MuJoCo lanes: the gyroscopic moment at the step's start",
         "test_batch",
     ),
     (

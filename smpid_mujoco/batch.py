@@ -25,12 +25,14 @@ control period and the divergence record (what the metrics read).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .batch_kernel import LAW
 from .batch_kernel import kernel as compiled
 from .controller import SlidingModePID
-from .loop import ClosedLoop, _bound_violation, _failure, make_plant
+from .loop import ClosedLoop, _bound_violation, _failure, make_plant, simulate
 from .plants.base import substeps
 from .reference import AxisReference
 from .schema import Scenario
@@ -137,6 +139,25 @@ class _Lanes:
         self.kd = np.where(adapting, kd, self.kd)
         self.ki = np.where(adapting, ki, self.ki)
         self.E = np.where(hold, E, E + dt * e1)
+
+
+def _leave_bounds(scenarios, t, step, observed, limits, alive, rows, diverged) -> None:
+    """The loop's bound check over lanes: a live lane outside its bounds stops at this step, with the
+    serial loop's divergence record."""
+    yaw, pitch, yaw_rate, pitch_rate = observed
+    max_angle, max_rate = limits
+    ok = (
+        (np.abs(yaw) <= max_angle)
+        & (np.abs(pitch) <= max_angle)
+        & (np.abs(yaw_rate) <= max_rate)
+        & (np.abs(pitch_rate) <= max_rate)
+    )
+    for i in np.flatnonzero(alive & ~ok):
+        state = tuple(float(x[i]) for x in observed)
+        named = dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), state))
+        diverged[i] = _failure(t, step, _bound_violation(scenarios[i].run, *state), named)
+        rows[i] = step
+        alive[i] = False
 
 
 def _inverse_moment(m, a, b):
@@ -255,19 +276,8 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
         for step in range(n_steps + 1):
             t = step * dt
             yaw, pitch, yaw_rate, pitch_rate = x[2], x[0], x[3], x[1]
-            ok = (
-                (np.abs(yaw) <= max_angle)
-                & (np.abs(pitch) <= max_angle)
-                & (np.abs(yaw_rate) <= max_rate)
-                & (np.abs(pitch_rate) <= max_rate)
-            )
-            for i in np.flatnonzero(alive & ~ok):
-                state = {"yaw": yaw[i], "pitch": pitch[i], "yaw_rate": yaw_rate[i], "pitch_rate": pitch_rate[i]}
-                run = scenarios[i].run
-                v = (float(yaw[i]), float(pitch[i]), float(yaw_rate[i]), float(pitch_rate[i]))
-                diverged[i] = _failure(t, step, _bound_violation(run, *v), {k_: float(v_) for k_, v_ in state.items()})
-                rows[i] = step
-                alive[i] = False
+            observed = (yaw, pitch, yaw_rate, pitch_rate)
+            _leave_bounds(scenarios, t, step, observed, (max_angle, max_rate), alive, rows, diverged)
             if step == n_steps or not alive.any():
                 break
             v_yaw = ly.output(*refs["yaw"], yaw, yaw_rate)
@@ -374,3 +384,131 @@ def _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, f
         meta = {"scenario": {"run": {"control_period": dt}}, "diverged": diverged, "mode": "closed-loop"}
         out.append(Trajectory(arrays, meta))
     return out
+
+
+def mujoco_batchable(scenario: Scenario) -> bool:
+    """Whether this run can be a MuJoCo lane (run_mujoco_batch): the MuJoCo plant of the standard model in
+    torque actuation, sign or no Coulomb friction, and otherwise what :func:`batchable` asks."""
+    p = scenario.plant
+    if p.kind != "mujoco" or p.actuation != "torque" or p.friction == "smooth":
+        return False
+    return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")))
+
+
+def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajectory]:
+    """MuJoCo lanes in lockstep: the law and actuation over lanes (numpy, as :func:`run_batch`), every
+    lane's MjData stepped by one ``mujoco.batch.Batch`` call per control step (``nthread`` threads, 0: all
+    cores), each on its own compiled model (``set_models``: lanes differ in parameters). Each step does
+    what plants.mujoco_plant.MujocoPlant.step does in torque actuation — the rotor values and thrusts in
+    ``ctrl``, the gyroscopic moment at mid-step in ``qfrc_applied`` — so a lane equals the serial run.
+    A lane in which MuJoCo warns (it resets that MjData) is run again serially, from the start."""
+    from mujoco.batch import Batch
+
+    from .plants import mujoco_plant
+
+    if not scenarios:
+        return []
+    first = shape(scenarios[0])
+    if any(not mujoco_batchable(s) or shape(s) != first for s in scenarios):
+        raise ValueError("run_mujoco_batch takes MuJoCo-batchable scenarios of one shape")
+    n_steps, dt, _, _, _, _ = first
+    n = len(scenarios)
+    plants = [make_plant(s) for s in scenarios]
+    for s, plant in zip(scenarios, plants):
+        plant.reset(s.initial)
+    policies = [ClosedLoop(s, plant) for s, plant in zip(scenarios, plants)]
+    ly, lp = _Lanes([p.yaw for p in policies]), _Lanes([p.pitch for p in policies])
+    p0 = plants[0]
+    qy, qp, vy, vp = p0._qyaw, p0._qpitch, p0._vyaw, p0._vpitch
+    u_lead, u_lag, u_mth, u_tth = p0._u_lead, p0._u_lag, p0._u_main_thrust, p0._u_tail_thrust
+    nstep = p0._step_constants(dt)[0]
+    batch = Batch(p0.model, n, nthread=nthread, persistent=True)
+    batch.set_models([p.model for p in plants])
+    qpos, qvel, act, ctrl = (batch.bind(f) for f in ("qpos", "qvel", "act", "ctrl"))
+    qfrc, qacc, clock = batch.bind("qfrc_applied"), batch.bind("qacc"), batch.bind("time")
+    for i, p in enumerate(plants):  # MujocoPlant.reset's state
+        qpos[i], qvel[i], act[i], ctrl[i] = p.data.qpos, p.data.qvel, p.data.act, p.data.ctrl
+    a1, b1, a2, b2 = (np.array([p._curves[j] for p in plants]) for j in range(4))
+    inv_lm = np.array([p._inv_lm for p in plants])
+    inv_lt = np.array([p._inv_lt for p in plants])
+    kgy = np.array([p._kgy for p in plants])
+    iy = np.array([p.actuation.inertia_yaw for p in policies])
+    ip = np.array([p.actuation.inertia_pitch for p in policies])
+    refs = {}
+    for axis, j in (("yaw", 0), ("pitch", 1)):
+        consts = [
+            AxisReference(getattr(s.reference, axis), plant.observe()[j], dt, axis).constant
+            for s, plant in zip(scenarios, plants)
+        ]
+        refs[axis] = [np.array([c[k] for c in consts], dtype=float) for k in range(3)]
+    max_angle = np.array([s.run.max_abs_angle for s in scenarios])
+    max_rate = np.array([s.run.max_abs_rate for s in scenarios])
+    rec = {c: np.empty((n_steps, n)) for c in ("yaw", "pitch", "u_tail", "u_main")}
+    gains = [f"{g}_{axis}" for axis in AXES for g in ("kp", "kd", "ki")]
+    last = {g: np.full(n, np.nan) for g in gains}
+    rows = np.full(n, n_steps)
+    diverged: list[dict | None] = [None] * n
+    alive = np.ones(n, dtype=bool)
+    again = np.zeros(n, dtype=bool)  # lanes MuJoCo warned in: run serially
+    yaw_acc = np.zeros(n)  # MujocoPlant.reset: no step yet
+    half = 0.5 * dt
+    with np.errstate(all="ignore"):
+        for step in range(n_steps + 1):
+            t = step * dt
+            q, v = qpos.copy(), qvel.copy()
+            yaw, pitch, yaw_rate, pitch_rate = q[:, qy], q[:, qp], v[:, vy], v[:, vp]
+            observed = (yaw, pitch, yaw_rate, pitch_rate)
+            _leave_bounds(scenarios, t, step, observed, (max_angle, max_rate), alive, rows, diverged)
+            if step == n_steps or not alive.any():
+                break
+            ut = iy * ly.output(*refs["yaw"], yaw, yaw_rate)  # TorqueActuation.apply, the paper's case
+            um = ip * lp.output(*refs["pitch"], pitch, pitch_rate)
+            rec["yaw"][step], rec["pitch"][step], rec["u_tail"][step], rec["u_main"][step] = yaw, pitch, ut, um
+            for name, lane in (("yaw", ly), ("pitch", lp)):
+                for g, value in (("kp", lane.kp), ("kd", lane.kd), ("ki", lane.ki)):
+                    np.copyto(last[f"{g}_{name}"], value, where=alive)
+            never = np.zeros(n, dtype=bool)  # torque actuation never saturates
+            ly.update(never)
+            lp.update(never)
+            # ---- MujocoPlant.step, torque actuation ----
+            tau1 = 2.0 * um / (b1 + np.sqrt(b1 * b1 + 4.0 * a1 * np.abs(um)))
+            ctrl[:, u_lead] = tau1
+            ctrl[:, u_lag] = tau1
+            ctrl[:, u_mth] = um * inv_lm
+            ctrl[:, u_tth] = ut * inv_lt
+            gyro = -kgy * um * (v[:, vy] + half * yaw_acc) * np.cos(q[:, qp] + half * v[:, vp])
+            qfrc[:, vy] = 0.0
+            qfrc[:, vp] = gyro + 0.0
+            before = clock.copy()
+            ids = np.flatnonzero(alive)
+            try:
+                batch.step(ids, nstep=nstep)
+            except Exception:  # noqa: BLE001 - MuJoCo's error in some lanes: those run serially
+                again[ids] = True
+            again |= alive & ~(clock > before)  # a warning resets that lane's MjData (its clock too)
+            alive &= ~again
+            yaw_acc = qacc[:, vy].copy()
+    if mujoco_plant._WARNINGS:
+        mujoco_plant._WARNINGS.clear()  # the lanes they came from run again serially
+    out = []
+    times = np.arange(n_steps) * dt
+    for i, s in enumerate(scenarios):
+        if again[i]:
+            full = simulate(s)
+            out.append(Trajectory({k: full[k] for k in _LANE_COLUMNS if k in full.arrays}, full.meta))
+            continue
+        m = int(rows[i])
+        arrays = {"t": times[:m].copy()}
+        for axis in AXES:
+            arrays[f"{axis}_ref"] = np.full(m, refs[axis][0][i])
+        for c, values in rec.items():
+            arrays[c] = values[:m, i].copy()
+        arrays["sat_tail"] = arrays["sat_main"] = np.zeros(m)
+        for g in gains:
+            arrays[g] = last[g][i : i + 1].copy() if m else np.empty(0)
+        out.append(Trajectory(arrays, {"scenario": {"run": {"control_period": dt}}, "diverged": diverged[i]}))
+    return out
+
+
+_LANE_COLUMNS = ("t", "yaw", "pitch", "yaw_ref", "pitch_ref", "u_tail", "u_main", "sat_tail", "sat_main")
+_LANE_COLUMNS += tuple(f"{g}_{axis}" for axis in AXES for g in ("kp", "kd", "ki"))

@@ -30,13 +30,13 @@ OPTIONS = {
 KINDS = ("smpid", "fixed-gains", "smc", "boundary-layer")
 
 
-def lanes(actuation: str, option: dict, n: int = 6) -> list:
+def lanes(actuation: str, option: dict, n: int = 6, kind: str = "analytic") -> list:
     rng = np.random.default_rng(abs(hash((actuation, str(option)))) % 2**32)
     out = []
     for i in range(n):
         lane = {
-            "plant": {"kind": "analytic", "actuation": actuation},
-            "run": {"duration": 3.0},
+            "plant": {"kind": kind, "actuation": actuation},
+            "run": {"duration": 3.0 if kind == "analytic" else 2.0},
             "params": {"I1": 0.068 * (1 + 0.2 * rng.uniform(-1, 1)), "kc": rng.uniform(-0.24, 0.24)},
             "initial": {"pitch": rng.uniform(-0.1, 0.1), "yaw_rate": rng.uniform(-0.05, 0.05)},
             "reference": {"yaw": {"setpoint": rng.uniform(-0.5, 0.5)}},
@@ -85,3 +85,37 @@ def test_what_a_batch_cannot_take_is_said_and_refused():
         assert not batchable(load("paper", [*base, change])), change
     with pytest.raises(ValueError, match="one shape"):
         run_batch([load("paper", base), load("paper", [*base, {"run": {"duration": 1.0}}])])
+
+
+MUJOCO_OPTIONS = {
+    "paper": {},
+    "layer+sigma+projection+eq23": {
+        "controller": {
+            "yaw": {"boundary_layer": 0.05, "sigma": 0.5},
+            "pitch": {"projection": True, "lm_mode": "eq23", "dead_zone": 0.01},
+        }
+    },
+    "no-coulomb-friction+substeps+implicitfast": {
+        "plant": {"friction": "none", "integrator": "implicitfast"},
+        "run": {"physics_step": 0.0005},
+    },
+    "diverging-at-rate-0.3": {"run": {"max_abs_rate": 0.3}},
+}
+
+
+@pytest.mark.parametrize("name", MUJOCO_OPTIONS)
+def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name):
+    from smpid_mujoco.batch import mujoco_batchable, run_mujoco_batch
+
+    scenarios = lanes("torque", MUJOCO_OPTIONS[name], kind="mujoco")
+    assert all(mujoco_batchable(s) for s in scenarios)
+    batch = run_mujoco_batch(scenarios)
+    for lane, s in zip(batch, scenarios):
+        serial = simulate(s)
+        assert len(lane) == len(serial) and lane.diverged == serial.diverged
+        for column, values in lane.arrays.items():
+            expected = serial[column] if len(values) == len(lane) else serial[column][-1:]
+            np.testing.assert_array_equal(values, expected, err_msg=column)
+    if "diverging" in name:
+        assert any(lane.diverged for lane in batch)
+    assert not mujoco_batchable(load("paper", [{"plant": {"actuation": "rotor"}}]))

@@ -158,6 +158,20 @@ def test_a_real_dask_scheduler_and_two_workers_give_the_local_table(tmp_path):
     assert remote.equals(local)
 
 
+def test_the_batch_engine_on_mujoco_gives_the_serial_table(tmp_path):
+    (tmp_path / "base.toml").write_text(BASE)
+    c = from_dict(
+        {
+            "base": str(tmp_path / "base.toml"), "cases": 3, "seed": 7, "shard_size": 6, "worst": 0,
+            "set": {"plant": {"kind": "mujoco"}},  # the smpid runs as MuJoCo lanes, the pid ones serially
+            "vary": {"params": {"I1": {"relative": 0.2}}, "initial": {"pitch": {"uniform": [-0.05, 0.05]}}},
+            "grid": {"controller": {"kind": ["smpid", "pid"]}},
+        }
+    )  # fmt: skip
+    batched = sweep(c, tmp_path / "b", engine_name="batch", workers=1, quiet=True, report=False).table
+    assert batched.equals(sweep(c, tmp_path / "s", engine_name="serial", quiet=True, report=False).table)
+
+
 def test_dask_without_an_address_starts_and_stops_its_own_local_cluster(tmp_path):
     c = load_campaign(write(tmp_path, cases=3, shard=2))
     table = sweep(c, tmp_path / "dask", engine_name="dask", workers=1, quiet=True, report=False).table

@@ -59,21 +59,25 @@ BATCH_LANES = 256  # lanes per batch: a 20 s run's lane holds 0.7 MB
 
 def run_rows(campaign: Campaign, runs: range, *, batch: bool = False) -> list[dict]:
     """The rows of ``runs``, in order; with ``batch``, the runs smpid_mujoco.batch can take go through it
-    in lockstep (grouped by shape, BATCH_LANES at a time), the others one by one."""
+    in lockstep (analytic or MuJoCo lanes, grouped by shape, BATCH_LANES at a time), the others one by one."""
     if not batch:
         return [run_row(campaign, k) for k in runs]
-    from ..batch import batchable, run_batch, shape
+    from ..batch import batchable, mujoco_batchable, run_batch, run_mujoco_batch, shape
 
     lanes: dict[int, object] = {}
     groups: dict[tuple, list[int]] = {}
     scenarios = {k: campaign.scenario(*campaign.run_index(k))[0] for k in runs}
     for k, s in scenarios.items():
         if batchable(s):
-            groups.setdefault(shape(s), []).append(k)
-    for ks in groups.values():
+            groups.setdefault(("analytic", shape(s)), []).append(k)
+        elif mujoco_batchable(s):
+            groups.setdefault(("mujoco", shape(s)), []).append(k)
+    for (plant, _), ks in groups.items():
         for a in range(0, len(ks), BATCH_LANES):
-            part = ks[a : a + BATCH_LANES]
-            lanes.update(zip(part, run_batch([scenarios[k] for k in part])))
+            part = [scenarios[k] for k in ks[a : a + BATCH_LANES]]
+            # one thread per MuJoCo batch: the engine's processes already take every core
+            done = run_batch(part) if plant == "analytic" else run_mujoco_batch(part, nthread=1)
+            lanes.update(zip(ks[a : a + BATCH_LANES], done))
     return [run_row(campaign, k, lanes.get(k)) for k in runs]
 
 
