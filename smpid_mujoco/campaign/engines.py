@@ -4,7 +4,8 @@
 - ``batch``: a pool of worker processes, one whole shard per task, whose runs go through
   smpid_mujoco.batch in lockstep where they can (the standard model's analytic plant, or its MuJoCo
   plant in torque actuation, with a sliding-mode law; smpid_mujoco/batch.py), the rest one by one.
-  Its lanes equal the serial runs bit for bit, so its table equals the others'.
+  Its lanes equal the serial runs bit for bit (with numba; numpy's tanh differs from the math module's
+  in the last bit, under ``smooth`` friction), so its table equals the others'.
 - ``local``: a pool of worker processes, one per core; work goes out in small tasks (TASK_RUNS runs) so the
   progress bar moves, and comes back into whole shards here.
 - ``dask``: a Dask cluster, one task per shard; ``address=None`` starts a local cluster (one worker process
