@@ -533,6 +533,13 @@ MUTANTS = [
         "test_batch",
     ),
     (
+        M + "batch.py",
+        "return ((a * np.abs(t0) + b) * t0 + 4.0 * (a * np.abs(th) + b) * th + (a * np.abs(t1) + b) * t1) / 6.0",
+        "return ((a * np.abs(t0) + b) * t0 + 2.0 * (a * np.abs(th) + b) * th + (a * np.abs(t1) + b) * t1) / 6.0",
+        "MuJoCo lanes: Simpson's rule with the wrong middle weight",
+        "test_batch",
+    ),
+    (
         M + "batch_kernel.py",
         "    s = e2 + 2.0 * lam * e1 + c[LAM2] * E\n",
         "    s = e2 + 2.0 * lam * e1\n",

@@ -160,6 +160,20 @@ def _leave_bounds(scenarios, t, step, observed, limits, alive, rows, diverged) -
         alive[i] = False
 
 
+def _voltages(u, u_max):
+    """RotorActuation._voltage without lag compensation, over lanes: (clipped u, saturated)."""
+    saturated = ~((-u_max <= u) & (u <= u_max))
+    return np.where(saturated, np.where(u > 0.0, u_max, -u_max), u), saturated
+
+
+def _mean_moment(act0, u, half, full, gain, a, b):
+    """plants.mujoco_plant._mean_moment over lanes: the motor's mean moment over a step (Simpson's rule)."""
+    t0 = gain * act0
+    th = gain * (u + (act0 - u) * half)
+    t1 = gain * (u + (act0 - u) * full)
+    return ((a * np.abs(t0) + b) * t0 + 4.0 * (a * np.abs(th) + b) * th + (a * np.abs(t1) + b) * t1) / 6.0
+
+
 def _inverse_moment(m, a, b):
     """rotor.inverse_moment_curve over lanes."""
     return 2.0 * m / (b + np.sqrt(b * b + 4.0 * a * np.abs(m)))
@@ -282,14 +296,10 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
                 break
             v_yaw = ly.output(*refs["yaw"], yaw, yaw_rate)
             v_pitch = lp.output(*refs["pitch"], pitch, pitch_rate)
-            if rotor:
-                um = _inverse_moment(ip * v_pitch, a1, b1) / main_gain
-                sat_main = ~((-u_max <= um) & (um <= u_max))
-                um = np.where(sat_main, np.where(um > 0.0, u_max, -u_max), um)
-                ut = _inverse_moment(iy * v_yaw, a2, b2) / tail_gain
-                sat_tail = ~((-u_max <= ut) & (ut <= u_max))
-                ut = np.where(sat_tail, np.where(ut > 0.0, u_max, -u_max), ut)
-            else:
+            if rotor:  # RotorActuation.apply: pitch first
+                um, sat_main = _voltages(_inverse_moment(ip * v_pitch, a1, b1) / main_gain, u_max)
+                ut, sat_tail = _voltages(_inverse_moment(iy * v_yaw, a2, b2) / tail_gain, u_max)
+            else:  # TorqueActuation.apply, the paper's case: never saturates
                 ut, um = iy * v_yaw, ip * v_pitch
                 sat_tail = sat_main = np.zeros(n, dtype=bool)
             row = rec
@@ -387,10 +397,10 @@ def _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, f
 
 
 def mujoco_batchable(scenario: Scenario) -> bool:
-    """Whether this run can be a MuJoCo lane (run_mujoco_batch): the MuJoCo plant of the standard model in
-    torque actuation, sign or no Coulomb friction, and otherwise what :func:`batchable` asks."""
+    """Whether this run can be a MuJoCo lane (run_mujoco_batch): the MuJoCo plant of the standard model,
+    sign or no Coulomb friction, and otherwise what :func:`batchable` asks."""
     p = scenario.plant
-    if p.kind != "mujoco" or p.actuation != "torque" or p.friction == "smooth":
+    if p.kind != "mujoco" or p.friction == "smooth":
         return False
     return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")))
 
@@ -399,8 +409,10 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
     """MuJoCo lanes in lockstep: the law and actuation over lanes (numpy, as :func:`run_batch`), every
     lane's MjData stepped by one ``mujoco.batch.Batch`` call per control step (``nthread`` threads, 0: all
     cores), each on its own compiled model (``set_models``: lanes differ in parameters). Each step does
-    what plants.mujoco_plant.MujocoPlant.step does in torque actuation — the rotor values and thrusts in
-    ``ctrl``, the gyroscopic moment at mid-step in ``qfrc_applied`` — so a lane equals the serial run.
+    what plants.mujoco_plant.MujocoPlant.step does — in torque actuation the rotor values and thrusts in
+    ``ctrl``, in rotor actuation the voltages and the thrusts of each motor's mean moment over the step
+    (Simpson's rule, mujoco_plant._mean_moment), and the gyroscopic moment at mid-step in
+    ``qfrc_applied`` — so a lane equals the serial run.
     A lane in which MuJoCo warns (it resets that MjData) is run again serially, from the start."""
     from mujoco.batch import Batch
 
@@ -422,6 +434,15 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
     qy, qp, vy, vp = p0._qyaw, p0._qpitch, p0._vyaw, p0._vpitch
     u_lead, u_lag, u_mth, u_tth = p0._u_lead, p0._u_lag, p0._u_main_thrust, p0._u_tail_thrust
     nstep = p0._step_constants(dt)[0]
+    rotor = first[3] == "rotor"
+    if rotor:  # RotorActuation without lag compensation, and the motors' decays over half and all of a step
+        main_gain = np.array([p.actuation.main_motor.gain for p in policies])
+        tail_gain = np.array([p.actuation.tail_motor.gain for p in policies])
+        u_max = np.array([p.actuation.u_max for p in policies])
+        c1, c2, c3, c4 = (np.array([p._step_constants(dt)[j] for p in plants]) for j in range(1, 5))
+        g1, g2 = np.array([p._g1 for p in plants]), np.array([p._g2 for p in plants])
+        a_main, a_tail = p0._a_main, p0._a_tail
+        u_main_motor, u_tail_motor = p0._u_main_motor, p0._u_tail_motor
     batch = Batch(p0.model, n, nthread=nthread, persistent=True)
     batch.set_models([p.model for p in plants])
     qpos, qvel, act, ctrl = (batch.bind(f) for f in ("qpos", "qvel", "act", "ctrl"))
@@ -444,6 +465,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
     rec = {c: np.empty((n_steps, n)) for c in ("yaw", "pitch", "u_tail", "u_main")}
+    rec.update({c: np.empty((n_steps, n), dtype=bool) for c in ("sat_tail", "sat_main")})
     gains = [f"{g}_{axis}" for axis in AXES for g in ("kp", "kd", "ki")]
     last = {g: np.full(n, np.nan) for g in gains}
     rows = np.full(n, n_steps)
@@ -461,22 +483,38 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
             _leave_bounds(scenarios, t, step, observed, (max_angle, max_rate), alive, rows, diverged)
             if step == n_steps or not alive.any():
                 break
-            ut = iy * ly.output(*refs["yaw"], yaw, yaw_rate)  # TorqueActuation.apply, the paper's case
-            um = ip * lp.output(*refs["pitch"], pitch, pitch_rate)
+            v_yaw = ly.output(*refs["yaw"], yaw, yaw_rate)
+            v_pitch = lp.output(*refs["pitch"], pitch, pitch_rate)
+            if rotor:  # RotorActuation.apply: pitch first
+                um, sat_main = _voltages(_inverse_moment(ip * v_pitch, a1, b1) / main_gain, u_max)
+                ut, sat_tail = _voltages(_inverse_moment(iy * v_yaw, a2, b2) / tail_gain, u_max)
+            else:  # TorqueActuation.apply, the paper's case: never saturates
+                ut, um = iy * v_yaw, ip * v_pitch
+                sat_tail = sat_main = np.zeros(n, dtype=bool)
             rec["yaw"][step], rec["pitch"][step], rec["u_tail"][step], rec["u_main"][step] = yaw, pitch, ut, um
+            rec["sat_tail"][step], rec["sat_main"][step] = sat_tail, sat_main
             for name, lane in (("yaw", ly), ("pitch", lp)):
                 for g, value in (("kp", lane.kp), ("kd", lane.kd), ("ki", lane.ki)):
                     np.copyto(last[f"{g}_{name}"], value, where=alive)
-            never = np.zeros(n, dtype=bool)  # torque actuation never saturates
-            ly.update(never)
-            lp.update(never)
-            # ---- MujocoPlant.step, torque actuation ----
-            tau1 = 2.0 * um / (b1 + np.sqrt(b1 * b1 + 4.0 * a1 * np.abs(um)))
-            ctrl[:, u_lead] = tau1
-            ctrl[:, u_lag] = tau1
-            ctrl[:, u_mth] = um * inv_lm
-            ctrl[:, u_tth] = ut * inv_lt
-            gyro = -kgy * um * (v[:, vy] + half * yaw_acc) * np.cos(q[:, qp] + half * v[:, vp])
+            ly.update(sat_tail)
+            lp.update(sat_main)
+            # ---- MujocoPlant.step ----
+            if rotor:
+                a = act.copy()
+                m1 = _mean_moment(a[:, a_main], um, c1, c2, g1, a1, b1)
+                m2 = _mean_moment(a[:, a_tail], ut, c3, c4, g2, a2, b2)
+                ctrl[:, u_main_motor] = um
+                ctrl[:, u_tail_motor] = ut
+                ctrl[:, u_lead] = um
+                ctrl[:, u_lag] = um
+            else:
+                m1, m2 = um, ut
+                tau1 = 2.0 * m1 / (b1 + np.sqrt(b1 * b1 + 4.0 * a1 * np.abs(m1)))
+                ctrl[:, u_lead] = tau1
+                ctrl[:, u_lag] = tau1
+            ctrl[:, u_mth] = m1 * inv_lm
+            ctrl[:, u_tth] = m2 * inv_lt
+            gyro = -kgy * m1 * (v[:, vy] + half * yaw_acc) * np.cos(q[:, qp] + half * v[:, vp])
             qfrc[:, vy] = 0.0
             qfrc[:, vp] = gyro + 0.0
             before = clock.copy()
@@ -502,8 +540,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
         for axis in AXES:
             arrays[f"{axis}_ref"] = np.full(m, refs[axis][0][i])
         for c, values in rec.items():
-            arrays[c] = values[:m, i].copy()
-        arrays["sat_tail"] = arrays["sat_main"] = np.zeros(m)
+            arrays[c] = values[:m, i].astype(float)
         for g in gains:
             arrays[g] = last[g][i : i + 1].copy() if m else np.empty(0)
         out.append(Trajectory(arrays, {"scenario": {"run": {"control_period": dt}}, "diverged": diverged[i]}))

@@ -89,9 +89,9 @@ def test_what_a_batch_cannot_take_is_said_and_refused():
 
 MUJOCO_OPTIONS = {
     "paper": {},
-    "layer+sigma+projection+eq23": {
+    "layer+sigma+projection+eq23+conditional-integration": {
         "controller": {
-            "yaw": {"boundary_layer": 0.05, "sigma": 0.5},
+            "yaw": {"boundary_layer": 0.05, "sigma": 0.5, "conditional_integration": True},
             "pitch": {"projection": True, "lm_mode": "eq23", "dead_zone": 0.01},
         }
     },
@@ -103,11 +103,12 @@ MUJOCO_OPTIONS = {
 }
 
 
+@pytest.mark.parametrize("actuation", ["torque", "rotor"])
 @pytest.mark.parametrize("name", MUJOCO_OPTIONS)
-def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name):
+def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation):
     from smpid_mujoco.batch import mujoco_batchable, run_mujoco_batch
 
-    scenarios = lanes("torque", MUJOCO_OPTIONS[name], kind="mujoco")
+    scenarios = lanes(actuation, MUJOCO_OPTIONS[name], kind="mujoco")
     assert all(mujoco_batchable(s) for s in scenarios)
     batch = run_mujoco_batch(scenarios)
     for lane, s in zip(batch, scenarios):
@@ -118,4 +119,4 @@ def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name):
             np.testing.assert_array_equal(values, expected, err_msg=column)
     if "diverging" in name:
         assert any(lane.diverged for lane in batch)
-    assert not mujoco_batchable(load("paper", [{"plant": {"actuation": "rotor"}}]))
+    assert not mujoco_batchable(load("paper", [{"plant": {"friction": "smooth"}}]))

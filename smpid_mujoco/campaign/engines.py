@@ -2,8 +2,8 @@
 
 - ``serial``: this process, one run after another (tests, debugging).
 - ``batch``: a pool of worker processes, one whole shard per task, whose runs go through
-  smpid_mujoco.batch in lockstep where they can (the standard model's analytic plant, or its MuJoCo
-  plant in torque actuation, with a sliding-mode law; smpid_mujoco/batch.py), the rest one by one.
+  smpid_mujoco.batch in lockstep where they can (the standard model's analytic or MuJoCo plant with a
+  sliding-mode law; smpid_mujoco/batch.py), the rest one by one.
   Its lanes equal the serial runs bit for bit (with numba; numpy's tanh differs from the math module's
   in the last bit, under ``smooth`` friction), so its table equals the others'.
 - ``local``: a pool of worker processes, one per core; work goes out in small tasks (TASK_RUNS runs) so the
