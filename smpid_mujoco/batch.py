@@ -174,6 +174,31 @@ def _mean_moment(act0, u, half, full, gain, a, b):
     return ((a * np.abs(t0) + b) * t0 + 4.0 * (a * np.abs(th) + b) * th + (a * np.abs(t1) + b) * t1) / 6.0
 
 
+def _acting(ly, lp, refs, policies, params, rotor: bool):
+    """ClosedLoop over lanes up to the plant inputs: both axes' law (_Lanes.output), then the actuation
+    (TorqueActuation.apply, or RotorActuation.apply without feed-forwards or lag compensation).
+    Returns f(yaw, pitch, yaw_rate, pitch_rate) -> (u_tail, u_main, tail saturated, main saturated)."""
+    iy = np.array([p.actuation.inertia_yaw for p in policies])
+    ip = np.array([p.actuation.inertia_pitch for p in policies])
+    a1, b1, a2, b2 = (np.array([getattr(s, k) for s in params]) for k in ("a1", "b1", "a2", "b2"))
+    if rotor:
+        main_gain = np.array([p.actuation.main_motor.gain for p in policies])
+        tail_gain = np.array([p.actuation.tail_motor.gain for p in policies])
+        u_max = np.array([p.actuation.u_max for p in policies])
+    never = np.zeros(len(policies), dtype=bool)
+
+    def act_on(yaw, pitch, yaw_rate, pitch_rate):
+        v_yaw = ly.output(*refs["yaw"], yaw, yaw_rate)
+        v_pitch = lp.output(*refs["pitch"], pitch, pitch_rate)
+        if rotor:  # pitch first, as RotorActuation.apply
+            um, sat_main = _voltages(_inverse_moment(ip * v_pitch, a1, b1) / main_gain, u_max)
+            ut, sat_tail = _voltages(_inverse_moment(iy * v_yaw, a2, b2) / tail_gain, u_max)
+            return ut, um, sat_tail, sat_main
+        return iy * v_yaw, ip * v_pitch, never, never  # the paper's case: never saturates
+
+    return act_on
+
+
 def _inverse_moment(m, a, b):
     """rotor.inverse_moment_curve over lanes."""
     return 2.0 * m / (b + np.sqrt(b * b + 4.0 * a * np.abs(m)))
@@ -220,12 +245,6 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     policies = [ClosedLoop(s, plant) for s, plant in zip(scenarios, plants)]
     law = {"yaw": _Lanes([p.yaw for p in policies]), "pitch": _Lanes([p.pitch for p in policies])}
     par = {k: np.array([getattr(s.params, k) for s in scenarios], dtype=float) for k in _PARAMS}
-    iy = np.array([p.actuation.inertia_yaw for p in policies])
-    ip = np.array([p.actuation.inertia_pitch for p in policies])
-    if rotor:
-        main_gain = np.array([p.actuation.main_motor.gain for p in policies])
-        tail_gain = np.array([p.actuation.tail_motor.gain for p in policies])
-        u_max = np.array([p.actuation.u_max for p in policies])
     x = [np.array([plant.state[i] for plant in plants], dtype=float) for i in range(7)]  # psi .. MR
     refs = {}
     for axis in AXES:
@@ -286,6 +305,7 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     u1 = np.zeros(n)
     u2 = np.zeros(n)
     ly, lp = law["yaw"], law["pitch"]
+    act_on = _acting(ly, lp, refs, policies, [s.params for s in scenarios], rotor)
     with np.errstate(all="ignore"):  # lanes past their end compute garbage that is never kept
         for step in range(n_steps + 1):
             t = step * dt
@@ -294,14 +314,7 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
             _leave_bounds(scenarios, t, step, observed, (max_angle, max_rate), alive, rows, diverged)
             if step == n_steps or not alive.any():
                 break
-            v_yaw = ly.output(*refs["yaw"], yaw, yaw_rate)
-            v_pitch = lp.output(*refs["pitch"], pitch, pitch_rate)
-            if rotor:  # RotorActuation.apply: pitch first
-                um, sat_main = _voltages(_inverse_moment(ip * v_pitch, a1, b1) / main_gain, u_max)
-                ut, sat_tail = _voltages(_inverse_moment(iy * v_yaw, a2, b2) / tail_gain, u_max)
-            else:  # TorqueActuation.apply, the paper's case: never saturates
-                ut, um = iy * v_yaw, ip * v_pitch
-                sat_tail = sat_main = np.zeros(n, dtype=bool)
+            ut, um, sat_tail, sat_main = act_on(yaw, pitch, yaw_rate, pitch_rate)
             row = rec
             row["yaw"][step], row["pitch"][step], row["u_tail"][step], row["u_main"][step] = yaw, pitch, ut, um
             row["sat_tail"][step], row["sat_main"][step] = sat_tail, sat_main
@@ -435,10 +448,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
     u_lead, u_lag, u_mth, u_tth = p0._u_lead, p0._u_lag, p0._u_main_thrust, p0._u_tail_thrust
     nstep = p0._step_constants(dt)[0]
     rotor = first[3] == "rotor"
-    if rotor:  # RotorActuation without lag compensation, and the motors' decays over half and all of a step
-        main_gain = np.array([p.actuation.main_motor.gain for p in policies])
-        tail_gain = np.array([p.actuation.tail_motor.gain for p in policies])
-        u_max = np.array([p.actuation.u_max for p in policies])
+    if rotor:  # the motors' decays over half and all of a step
         c1, c2, c3, c4 = (np.array([p._step_constants(dt)[j] for p in plants]) for j in range(1, 5))
         g1, g2 = np.array([p._g1 for p in plants]), np.array([p._g2 for p in plants])
         a_main, a_tail = p0._a_main, p0._a_tail
@@ -453,8 +463,6 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
     inv_lm = np.array([p._inv_lm for p in plants])
     inv_lt = np.array([p._inv_lt for p in plants])
     kgy = np.array([p._kgy for p in plants])
-    iy = np.array([p.actuation.inertia_yaw for p in policies])
-    ip = np.array([p.actuation.inertia_pitch for p in policies])
     refs = {}
     for axis, j in (("yaw", 0), ("pitch", 1)):
         consts = [
@@ -462,6 +470,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
             for s, plant in zip(scenarios, plants)
         ]
         refs[axis] = [np.array([c[k] for c in consts], dtype=float) for k in range(3)]
+    act_on = _acting(ly, lp, refs, policies, [s.params for s in scenarios], rotor)
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
     rec = {c: np.empty((n_steps, n)) for c in ("yaw", "pitch", "u_tail", "u_main")}
@@ -483,14 +492,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
             _leave_bounds(scenarios, t, step, observed, (max_angle, max_rate), alive, rows, diverged)
             if step == n_steps or not alive.any():
                 break
-            v_yaw = ly.output(*refs["yaw"], yaw, yaw_rate)
-            v_pitch = lp.output(*refs["pitch"], pitch, pitch_rate)
-            if rotor:  # RotorActuation.apply: pitch first
-                um, sat_main = _voltages(_inverse_moment(ip * v_pitch, a1, b1) / main_gain, u_max)
-                ut, sat_tail = _voltages(_inverse_moment(iy * v_yaw, a2, b2) / tail_gain, u_max)
-            else:  # TorqueActuation.apply, the paper's case: never saturates
-                ut, um = iy * v_yaw, ip * v_pitch
-                sat_tail = sat_main = np.zeros(n, dtype=bool)
+            ut, um, sat_tail, sat_main = act_on(yaw, pitch, yaw_rate, pitch_rate)
             rec["yaw"][step], rec["pitch"][step], rec["u_tail"][step], rec["u_main"][step] = yaw, pitch, ut, um
             rec["sat_tail"][step], rec["sat_main"][step] = sat_tail, sat_main
             for name, lane in (("yaw", ly), ("pitch", lp)):
