@@ -527,8 +527,8 @@ MUTANTS = [
     ),
     (
         M + "batch.py",
-        "gyro = -kgy * um * (v[:, vy] + half * yaw_acc) * np.cos(q[:, qp] + half * v[:, vp])",
-        "gyro = -kgy * um * v[:, vy] * np.cos(q[:, qp] + half * v[:, vp])",
+        "gyro = -kgy * m1 * (v[:, vy] + half * yaw_acc) * np.cos(q[:, qp] + half * v[:, vp])",
+        "gyro = -kgy * m1 * v[:, vy] * np.cos(q[:, qp] + half * v[:, vp])",
         "MuJoCo lanes: the gyroscopic moment at the step's start",
         "test_batch",
     ),
