@@ -426,7 +426,7 @@ def cmd_sweep(args) -> int:
             lo, hi = e["success_interval"]
             print(
                 f"{e['label']}: {e['successes']}/{e['runs']} succeeded, {100 * e['success_rate']:.1f} % "
-                f"(95 % CI {100 * lo:.1f}-{100 * hi:.1f}), {e['diverged']} diverged"
+                f"(95 % CI {100 * lo:.1f}-{100 * hi:.1f}), {e['diverged']} diverged, {e['refused']} refused"
             )
         print(f"results in {result.out}: cases.parquet, summary.md, summary.png, worst.rrd")
     return 0

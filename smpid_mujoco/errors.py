@@ -26,6 +26,9 @@ class InputError(Exception):
         self.field = field
         self.message = message
 
+    def __reduce__(self):  # rebuilt from its two parts (in another process: a campaign's worker)
+        return (type(self), (self.field, self.message))
+
 
 class OutputError(Exception):
     """An output could not be written; the old file, if any, stays. The CLI exits with code 4."""
@@ -34,6 +37,9 @@ class OutputError(Exception):
         super().__init__(f"{option}: {message}")
         self.option = option
         self.message = message
+
+    def __reduce__(self):
+        return (type(self), (self.option, self.message))
 
 
 class Interrupted(BaseException):  # noqa: N818 - like KeyboardInterrupt, it is not an error of the program

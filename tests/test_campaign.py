@@ -215,6 +215,9 @@ def test_an_impossible_criterion_reports_zero_percent_and_the_report_is_written(
 def test_intervals_are_the_textbook_ones():
     lo, hi = wilson(0, 4)
     assert lo == 0.0 and abs(hi - 0.48986) < 1e-4  # z²/(n+z²) for no success
+    for n in range(1, 400):  # the ends exactly: a figure's error bars are never negative
+        assert wilson(0, n)[0] == 0.0 and wilson(n, n)[1] == 1.0
+        assert wilson(0, n)[1] > 0.0 and wilson(n, n)[0] < 1.0
     lo, hi = wilson(50, 100)
     assert abs(lo - 0.40383) < 1e-4 and abs(hi - 0.59617) < 1e-4
     x = np.arange(1.0, 101.0)
@@ -290,3 +293,27 @@ def test_the_readme_study_runs_reduced(tmp_path, name):
     result = sweep(load_campaign(tmp_path / f"{name}.toml"), tmp_path / "out", engine_name="serial", quiet=True)
     assert result.table.num_rows == 6 and [e["runs"] for e in result.summary] == [2, 2, 2]
     assert {"cases.parquet", "summary.md", "summary.png", "worst.rrd"} <= set(os.listdir(tmp_path / "out"))
+
+
+@pytest.mark.parametrize("engine", ["serial", "batch", "local"])
+def test_a_draw_the_plant_refuses_is_a_refused_run_not_a_failed_campaign(tmp_path, engine):
+    # I1 = 0.0551, I2 = 0.0217 (case 1 below): MuJoCo builds no rigid body with them (A + B >= C)
+    (tmp_path / "base.toml").write_text(BASE)
+    c = from_dict(
+        {
+            "base": str(tmp_path / "base.toml"), "cases": 2, "worst": 0, "set": {"plant": {"kind": "mujoco"}},
+            "vary": {"params": {"I1": {"choice": [0.068, 0.05511265051376143]},
+                                "I2": {"choice": [0.02, 0.02169073782379438]}}},
+        }
+    )  # fmt: skip
+    refused = [k for k in range(2) if c.scenario(k, 0)[1] == {"params.I1": 0.05511265051376143,
+                                                                "params.I2": 0.02169073782379438}]  # fmt: skip
+    result = sweep(c, tmp_path / "out", engine_name=engine, workers=1, quiet=True)
+    rows = result.table.to_pylist()
+    for r in rows:
+        if r["case"] in refused:
+            assert r["diverged_reason"].startswith("refused: params: MuJoCo cannot compile the model")
+            assert not r["success"] and r["steps"] == 0
+        else:
+            assert r["diverged_reason"] == "" and r["steps"] == 2000
+    assert result.summary[0]["refused"] == len(refused)

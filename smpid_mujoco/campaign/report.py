@@ -1,6 +1,8 @@
 """A campaign's report: summary.md, summary.png and worst.rrd, from its table.
 
-Per grid point: the success rate with its 95 % Wilson score interval; the median and 90th percentile of
+Per grid point: the success rate with its 95 % Wilson score interval (a run whose drawn scenario the
+plant refused — MuJoCo builds no rigid body from some inertias — counts as a failure and is listed as
+refused); the median and 90th percentile of
 each axis's 2 % settling time and |final error| with distribution-free 95 % intervals (the order
 statistics whose ranks bracket n·q ± 1.96·√(n·q·(1−q)), the normal approximation of the binomial
 count; a run that never settles counts as settling after the run's end). The figure: success rates with
@@ -35,7 +37,10 @@ def wilson(successes: int, n: int) -> tuple[float, float]:
     p = successes / n
     centre = (p + Z * Z / (2 * n)) / (1 + Z * Z / n)
     half = Z * math.sqrt(p * (1 - p) / n + Z * Z / (4 * n * n)) / (1 + Z * Z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    # exactly 0 and 1 at the ends (centre - half rounds to a few ulps there)
+    low = 0.0 if successes == 0 else max(0.0, centre - half)
+    high = 1.0 if successes == n else min(1.0, centre + half)
+    return (low, high)
 
 
 def quantile_with_interval(values: np.ndarray, q: float) -> tuple[float, float, float]:
@@ -72,6 +77,7 @@ def summarise(campaign: Campaign, table) -> list[dict]:
         rows = grid == g
         n = int(rows.sum())
         ok = int(np.asarray(data["success"])[rows].sum())
+        reasons = [r for r, on in zip(data["diverged_reason"], rows) if on]
         entry = {
             "grid": g,
             "label": _label(campaign, g),
@@ -79,7 +85,8 @@ def summarise(campaign: Campaign, table) -> list[dict]:
             "successes": ok,
             "success_rate": ok / n if n else math.nan,
             "success_interval": wilson(ok, n),
-            "diverged": int((np.asarray(data["diverged_reason"], dtype=object)[rows] != "").sum()),
+            "diverged": sum(1 for r in reasons if r and not r.startswith("refused")),
+            "refused": sum(1 for r in reasons if r.startswith("refused")),
         }
         for axis in ("yaw", "pitch"):
             settling = np.asarray(data[f"{axis}.settling_time_2pct"], dtype=float)[rows]
@@ -106,14 +113,14 @@ def markdown(campaign: Campaign, summary: list[dict]) -> str:
         "",
         "Varied: " + (", ".join(f"`{n}` {d.text()}" for n, d in campaign.vary.items()) or "nothing") + ".",
         "",
-        "| grid point | runs | success (95 % CI) | diverged |",
-        "|---|---|---|---|",
+        "| grid point | runs | success (95 % CI) | diverged | refused |",
+        "|---|---|---|---|---|",
     ]
     for e in summary:
         lo, hi = e["success_interval"]
         lines.append(
             f"| {e['label']} | {e['runs']} | {100 * e['success_rate']:.1f} % ({100 * lo:.1f}–{100 * hi:.1f}) "
-            f"| {e['diverged']} |"
+            f"| {e['diverged']} | {e['refused']} |"
         )
     lines += [
         "",
@@ -174,8 +181,9 @@ def figure(campaign: Campaign, table, summary: list[dict], path: Output) -> bool
     fig, axes = plt.subplots(2, cols, figsize=(4.2 * cols, 7.5), squeeze=False)
     labels = [e["label"] for e in summary]
     rates = np.array([e["success_rate"] for e in summary])
-    lo = rates - np.array([e["success_interval"][0] for e in summary])
-    hi = np.array([e["success_interval"][1] for e in summary]) - rates
+    # the interval's distances from the rate (never below 0: Wilson's bounds may round past p = 0 or 1)
+    lo = np.maximum(rates - np.array([e["success_interval"][0] for e in summary]), 0.0)
+    hi = np.maximum(np.array([e["success_interval"][1] for e in summary]) - rates, 0.0)
     ax = axes[0, 0]
     ax.bar(range(len(rates)), 100 * rates, yerr=100 * np.vstack([lo, hi]), capsize=4, color="#1f77b4")
     ax.set_xticks(range(len(rates)), labels, rotation=30, ha="right", fontsize=7)
@@ -196,7 +204,8 @@ def figure(campaign: Campaign, table, summary: list[dict], path: Output) -> bool
         ax.set_ylabel("fraction of runs")
         if metric == "final_error":
             ax.set_xscale("log")
-        ax.legend(fontsize=6)
+        if ax.get_lines():  # none where no run has a value (every run refused or diverged)
+            ax.legend(fontsize=6)
     for col in range(3, cols):
         axes[0, col].axis("off")
     for col in range(cols):

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ..errors import InputError
 from ..loop import simulate
 from ..summary import AXES, METRICS, summary
 from .spec import Campaign, Success
@@ -43,9 +44,13 @@ def run_row(campaign: Campaign, k: int, tr=None) -> dict:
     values, metrics and verdict."""
     case, point = campaign.run_index(k)
     scenario, drawn = campaign.scenario(case, point)
-    tr = simulate(scenario) if tr is None else tr
-    metrics = summary(tr)
     row = {"run": k, "case": case, "grid": point, **campaign.grid_points[point], **drawn}
+    if tr is None:
+        try:
+            tr = simulate(scenario)
+        except InputError as exc:  # a draw the plant refuses (MuJoCo: no rigid body has these inertias)
+            return refused(row, exc)
+    metrics = summary(tr)
     for axis, _ in AXES:
         for m in METRICS:
             v = metrics[axis][m]
@@ -55,6 +60,16 @@ def run_row(campaign: Campaign, k: int, tr=None) -> dict:
 
 
 BATCH_LANES = 256  # lanes per batch: a 20 s run's lane holds 0.7 MB
+
+
+def refused(row: dict, exc: InputError) -> dict:
+    """The row of a run that never started: its scenario was refused (``diverged_reason`` says why)."""
+    row.update({m: None for m in METRIC_COLUMNS})
+    row.update(
+        max_error_after_settle=None, saturated_last=False, success=False, steps=0, diverged_time=0.0,
+        diverged_reason=f"refused: {exc}",
+    )  # fmt: skip
+    return row
 
 
 def run_rows(campaign: Campaign, runs: range, *, batch: bool = False) -> list[dict]:
@@ -76,7 +91,10 @@ def run_rows(campaign: Campaign, runs: range, *, batch: bool = False) -> list[di
         for a in range(0, len(ks), BATCH_LANES):
             part = [scenarios[k] for k in ks[a : a + BATCH_LANES]]
             # one thread per MuJoCo batch: the engine's processes already take every core
-            done = run_batch(part) if plant == "analytic" else run_mujoco_batch(part, nthread=1)
+            try:
+                done = run_batch(part) if plant == "analytic" else run_mujoco_batch(part, nthread=1)
+            except InputError:  # a lane's scenario is refused: these runs go one by one (run_row says which)
+                continue
             lanes.update(zip(ks[a : a + BATCH_LANES], done))
     return [run_row(campaign, k, lanes.get(k)) for k in runs]
 
