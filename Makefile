@@ -37,6 +37,9 @@ conditions: $(VENV)/.installed-plots
 study: $(VENV)/.installed-plots
 	$(BIN)/smpid-mujoco sweep campaigns/robustness.toml --out results/robustness
 	$(BIN)/smpid-mujoco sweep campaigns/published_models.toml --out results/published_models
+	mkdir -p results/study
+	for c in robustness published_models; do cp results/$$c/summary.md results/study/$$c.md; \
+		cp results/$$c/summary.png results/study/$$c.png; done
 
 # Lint, the wheel installed into a fresh venv and run from an empty directory, then the suite.
 test: lint $(VENV)/.installed-test

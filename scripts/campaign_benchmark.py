@@ -2,7 +2,7 @@
 engine against one serial ``simulate`` process, Dask on one machine against the local engine (1 and 2
 workers), the projected wall time of 10,000 runs x 10 s per plant, and a sweep's peak memory.
 
-    .venv/bin/python scripts/campaign_benchmark.py [--runs 256] [--duration 2]
+    .venv/bin/python scripts/campaign_benchmark.py [--runs 256] [--duration 10]
 
 Issue 13's targets for the batched engine (mujoco.batch lockstep, a vectorised analytic RK4) are printed
 beside the figures; that engine does not exist yet, so those lines say what the process-parallel engines
@@ -60,6 +60,7 @@ def batch_rate(duration: float, lanes: int = 256) -> float:
 
     c = campaign("analytic", lanes, duration, lanes)
     scenarios = [c.scenario(k, 0)[0] for k in range(lanes)]
+    run_batch(scenarios[:1])  # numba's compiled kernel loaded (or compiled, once per machine) first
     t0 = time.perf_counter()
     run_batch(scenarios)
     return lanes * scenarios[0].run.n_steps / (time.perf_counter() - t0)
@@ -111,7 +112,7 @@ def peak_rss(runs: int, duration: float, engine: str = "batch") -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=256)
-    ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument("--duration", type=float, default=10.0)
     args = ap.parse_args()
     cores = os.cpu_count() or 1
     print(f"{args.runs} runs of {args.duration:g} s at 1 ms per engine; {cores} cores")
@@ -126,10 +127,14 @@ def main() -> None:
         steps = 10_000 * 10_000
         print(f"{kind:<8} 10,000 runs x 10 s on the local engine: {steps / local / 60:.1f} min (projected)")
         if kind == "mujoco":
+            lanes = engine_rate(kind, args.runs, args.duration, "batch", None, 64)
+            print(f"mujoco   batch engine (MuJoCo lanes, {cores} workers): {lanes / 1e3:7.1f} k run-steps/s = "
+                  f"{lanes / one:.2f} x one serial process")  # fmt: skip
             floor = physics_floor()
             print(
                 f"mujoco   physics floor (bare mujoco.batch.Batch, {cores} threads): {floor / 1e3:7.1f} k run-steps/s; "
-                f"the local engine is {local / floor:.2f} x it (target >= 0.9 x); 10,000 x 10 s at the floor: "
+                f"the local engine is {local / floor:.2f} x it, the batch engine {lanes / floor:.2f} x "
+                "(target >= 0.9 x); 10,000 x 10 s at the floor: "
                 f"{steps / floor / 60:.1f} min"
             )
     one = serial_rate("analytic", args.duration)

@@ -338,18 +338,18 @@ def test_a_recording_process_killed_mid_run_is_exit_4_and_the_old_file_stays(in_
 
 
 def test_a_recording_process_ends_by_itself_when_its_parent_is_killed(in_tmp):
-    import ctypes
+    import select
 
-    libc = ctypes.CDLL(None, use_errno=True)
-    if libc.prctl(36, 1, 0, 0, 0) != 0:  # PR_SET_CHILD_SUBREAPER: the orphan is ours to wait for
-        pytest.skip("cannot become a child subreaper here")
+    proc, child = _long_run_with_its_recording_process(in_tmp)
     try:
-        proc, child = _long_run_with_its_recording_process(in_tmp)
+        watch = os.pidfd_open(child)  # readable once the process has ended; nothing to reap
+    except ProcessLookupError:
+        raise AssertionError("the recording process ended before its parent was killed") from None
+    try:
         proc.kill()
         proc.wait(timeout=120)
         proc.stderr.close()
-        done = threading.Event()
-        threading.Thread(target=lambda: (os.waitpid(child, 0), done.set()), daemon=True).start()
-        assert done.wait(timeout=120), "the recording process outlived its parent"
+        ended, _, _ = select.select([watch], [], [], 120)
+        assert ended, "the recording process outlived its parent"
     finally:
-        libc.prctl(36, 0, 0, 0, 0)
+        os.close(watch)

@@ -39,11 +39,11 @@ def judge(tr, success: Success, duration: float) -> dict:
     }
 
 
-def run_row(campaign: Campaign, k: int, tr=None) -> dict:
+def run_row(campaign: Campaign, k: int, tr=None, built=None) -> dict:
     """Run k: (case, grid point) -> scenario -> simulate (or its lane ``tr`` of a batch) -> its drawn
-    values, metrics and verdict."""
+    values, metrics and verdict. ``built``: the (scenario, drawn values) of Campaign.scenario, if made."""
     case, point = campaign.run_index(k)
-    scenario, drawn = campaign.scenario(case, point)
+    scenario, drawn = built if built is not None else campaign.scenario(case, point)
     row = {"run": k, "case": case, "grid": point, **campaign.grid_points[point], **drawn}
     if tr is None:
         try:
@@ -81,7 +81,8 @@ def run_rows(campaign: Campaign, runs: range, *, batch: bool = False) -> list[di
 
     lanes: dict[int, object] = {}
     groups: dict[tuple, list[int]] = {}
-    scenarios = {k: campaign.scenario(*campaign.run_index(k))[0] for k in runs}
+    built = {k: campaign.scenario(*campaign.run_index(k)) for k in runs}
+    scenarios = {k: b[0] for k, b in built.items()}
     for k, s in scenarios.items():
         if batchable(s):
             groups.setdefault(("analytic", shape(s)), []).append(k)
@@ -96,7 +97,7 @@ def run_rows(campaign: Campaign, runs: range, *, batch: bool = False) -> list[di
             except InputError:  # a lane's scenario is refused: these runs go one by one (run_row says which)
                 continue
             lanes.update(zip(ks[a : a + BATCH_LANES], done))
-    return [run_row(campaign, k, lanes.get(k)) for k in runs]
+    return [run_row(campaign, k, lanes.get(k), built[k]) for k in runs]
 
 
 def run_shard(campaign: Campaign, shard: int, batch: bool = False) -> tuple[int, list[dict]]:
