@@ -145,14 +145,17 @@ def _number(value: Any, path: str, meta: dict) -> float:
         v = float(value)
     except OverflowError:  # an integer beyond the range of a double
         v = math.inf
+    gt, ge, le = meta.get("gt"), meta.get("ge"), meta.get("le")
+    finite = math.isfinite(v)
+    if finite and not (
+        (gt is not None and not v > gt) or (ge is not None and not v >= ge) or (le is not None and not v <= le)
+    ):
+        return v  # the common case: no message to build
     allowed = bounds_text(meta)
     unit = f" {meta['unit']}" if meta.get("unit") else ""
-    if not math.isfinite(v):
+    if not finite:
         raise InputError(path, f"must be a finite number{' ' + allowed + unit if allowed else ''}, got {shown(value)}")
-    gt, ge, le = meta.get("gt"), meta.get("ge"), meta.get("le")
-    if (gt is not None and not v > gt) or (ge is not None and not v >= ge) or (le is not None and not v <= le):
-        raise InputError(path, f"must be {allowed}{unit}, got {v:g}")
-    return v
+    raise InputError(path, f"must be {allowed}{unit}, got {v:g}")
 
 
 def _integer(value: Any, path: str, meta: dict) -> int:
