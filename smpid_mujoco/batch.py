@@ -160,6 +160,20 @@ def _leave_bounds(scenarios, t, step, observed, limits, alive, rows, diverged) -
         alive[i] = False
 
 
+def _record(rec, last, step, yaw, pitch, inputs, laws, alive) -> None:
+    """A step's row over lanes (angles, inputs applied, saturation), the gains it used, then the law's
+    update (ClosedLoop: the row holds the gains before SlidingModePID.update)."""
+    ut, um, sat_tail, sat_main = inputs
+    rec["yaw"][step], rec["pitch"][step], rec["u_tail"][step], rec["u_main"][step] = yaw, pitch, ut, um
+    rec["sat_tail"][step], rec["sat_main"][step] = sat_tail, sat_main
+    ly, lp = laws
+    for name, lane in (("yaw", ly), ("pitch", lp)):
+        for g, value in (("kp", lane.kp), ("kd", lane.kd), ("ki", lane.ki)):
+            np.copyto(last[f"{g}_{name}"], value, where=alive)
+    ly.update(sat_tail)
+    lp.update(sat_main)
+
+
 def _voltages(u, u_max):
     """RotorActuation._voltage without lag compensation, over lanes: (clipped u, saturated)."""
     saturated = ~((-u_max <= u) & (u <= u_max))
@@ -314,16 +328,9 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
             _leave_bounds(scenarios, t, step, observed, (max_angle, max_rate), alive, rows, diverged)
             if step == n_steps or not alive.any():
                 break
-            ut, um, sat_tail, sat_main = act_on(yaw, pitch, yaw_rate, pitch_rate)
-            row = rec
-            row["yaw"][step], row["pitch"][step], row["u_tail"][step], row["u_main"][step] = yaw, pitch, ut, um
-            row["sat_tail"][step], row["sat_main"][step] = sat_tail, sat_main
+            ut, um, sat_tail, sat_main = inputs = act_on(yaw, pitch, yaw_rate, pitch_rate)
             before = {g: v.copy() for g, v in last.items()}  # a lane whose plant fails keeps its previous row's
-            for name, lane in (("yaw", ly), ("pitch", lp)):
-                for g, value in (("kp", lane.kp), ("kd", lane.kd), ("ki", lane.ki)):
-                    np.copyto(last[f"{g}_{name}"], value, where=alive)
-            ly.update(sat_tail)
-            lp.update(sat_main)
+            _record(rec, last, step, yaw, pitch, inputs, (ly, lp), alive)
             # AnalyticPlant.step
             if rotor:
                 u1, u2 = um, ut
@@ -492,14 +499,8 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
             _leave_bounds(scenarios, t, step, observed, (max_angle, max_rate), alive, rows, diverged)
             if step == n_steps or not alive.any():
                 break
-            ut, um, sat_tail, sat_main = act_on(yaw, pitch, yaw_rate, pitch_rate)
-            rec["yaw"][step], rec["pitch"][step], rec["u_tail"][step], rec["u_main"][step] = yaw, pitch, ut, um
-            rec["sat_tail"][step], rec["sat_main"][step] = sat_tail, sat_main
-            for name, lane in (("yaw", ly), ("pitch", lp)):
-                for g, value in (("kp", lane.kp), ("kd", lane.kd), ("ki", lane.ki)):
-                    np.copyto(last[f"{g}_{name}"], value, where=alive)
-            ly.update(sat_tail)
-            lp.update(sat_main)
+            ut, um, sat_tail, sat_main = inputs = act_on(yaw, pitch, yaw_rate, pitch_rate)
+            _record(rec, last, step, yaw, pitch, inputs, (ly, lp), alive)
             # ---- MujocoPlant.step ----
             if rotor:
                 a = act.copy()
