@@ -520,8 +520,8 @@ MUTANTS = [
     ),
     (
         M + "batch.py",
-        "        rows[i] = step\n        alive[i] = False\n\n\ndef _voltages",
-        "        rows[i] = step + 1\n        alive[i] = False\n\n\ndef _voltages",
+        "        rows[i] = step\n        alive[i] = False\n\n\ndef _record",
+        "        rows[i] = step + 1\n        alive[i] = False\n\n\ndef _record",
         "batch: a diverged lane keeps one row too many",
         "test_batch",
     ),
