@@ -32,7 +32,7 @@ import numpy as np
 from .batch_kernel import LAW
 from .batch_kernel import kernel as compiled
 from .controller import SlidingModePID
-from .loop import ClosedLoop, _bound_violation, _failure, make_plant, simulate
+from .loop import ClosedLoop, _failure, _left_bounds, make_plant, simulate
 from .plants.base import substeps
 from .reference import AxisReference
 from .schema import Scenario
@@ -153,9 +153,7 @@ def _leave_bounds(scenarios, t, step, observed, limits, alive, rows, diverged) -
         & (np.abs(pitch_rate) <= max_rate)
     )
     for i in np.flatnonzero(alive & ~ok):
-        state = tuple(float(x[i]) for x in observed)
-        named = dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), state))
-        diverged[i] = _failure(t, step, _bound_violation(scenarios[i].run, *state), named)
+        diverged[i] = _left_bounds(scenarios[i].run, t, step, *(float(x[i]) for x in observed))
         rows[i] = step
         alive[i] = False
 
@@ -399,9 +397,7 @@ def _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, f
         diverged = None
         if status[i] == 1:
             v = tuple(float(x) for x in at[i])
-            diverged = _failure(
-                t, m, _bound_violation(s.run, *v), dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), v))
-            )
+            diverged = _left_bounds(s.run, t, m, *v)
         elif status[i] == 2:
             diverged = _failure(t, m, f"the plant failed at t = {t:.6g} s: math domain error")
         arrays = {"t": times[:m].copy()}

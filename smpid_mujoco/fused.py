@@ -69,7 +69,7 @@ def _axis_constants(c: SlidingModePID) -> tuple:
 
 def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     """loop._loop for the fused case (module docstring): the same rows, the same divergence records."""
-    from .loop import _bound_violation, _failure
+    from .loop import _failure, _left_bounds
 
     dt = run.control_period
     max_angle, max_rate = run.max_abs_angle, run.max_abs_rate
@@ -132,8 +132,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
             and abs(yaw_rate) <= max_rate
             and abs(pitch_rate) <= max_rate
         ):
-            state = dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), (yaw, pitch, yaw_rate, pitch_rate)))
-            diverged = _failure(t, n, _bound_violation(run, yaw, pitch, yaw_rate, pitch_rate), state)
+            diverged = _left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
             p._seen = (q, v)
             break
         if n == n_steps:

@@ -225,6 +225,12 @@ def _failure(t: float, n: int, reason: str, state=None) -> dict:
     return {"time": t, "step": n, "reason": reason, "state": state}
 
 
+def _left_bounds(run, t: float, n: int, yaw: float, pitch: float, yaw_rate: float, pitch_rate: float) -> dict:
+    """The divergence record of a state that left the run's bounds at step n (every loop's, and each lane's)."""
+    state = dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), (yaw, pitch, yaw_rate, pitch_rate)))
+    return _failure(t, n, _bound_violation(run, yaw, pitch, yaw_rate, pitch_rate), state)
+
+
 def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     """The readable loop: observe, check the bounds, reference, policy (conditions between), step, record.
 
@@ -248,8 +254,7 @@ def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
             and abs(yaw_rate) <= max_rate
             and abs(pitch_rate) <= max_rate
         ):
-            state = dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), (yaw, pitch, yaw_rate, pitch_rate)))
-            diverged = _failure(t, n, _bound_violation(run, yaw, pitch, yaw_rate, pitch_rate), state)
+            diverged = _left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
             break
         if n == n_steps:
             break
