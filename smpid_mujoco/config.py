@@ -74,6 +74,7 @@ def shown(value: Any) -> str:
 
 
 _HINTS: dict[type, dict[str, Any]] = {}
+_PLANS: dict[type, tuple] = {}
 
 
 def _hints(cls: type) -> dict[str, Any]:
@@ -82,10 +83,22 @@ def _hints(cls: type) -> dict[str, Any]:
     return _HINTS[cls]
 
 
+def _plan(cls: type) -> tuple:
+    """``cls``'s fields as (name, type hint, metadata, hint is a dataclass), computed once per class:
+    a campaign builds thousands of scenarios, and asking ``dataclasses`` every time was most of it."""
+    if cls not in _PLANS:
+        hints = _hints(cls)
+        _PLANS[cls] = tuple(
+            (f.name, hints[f.name], dict(f.metadata), dataclasses.is_dataclass(hints[f.name]))
+            for f in dataclasses.fields(cls)
+        )
+    return _PLANS[cls]
+
+
 def to_dict(obj: Any) -> Any:
     """A dataclass tree as nested dicts and lists (JSON- and TOML-ready)."""
-    if dataclasses.is_dataclass(obj):
-        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if hasattr(type(obj), "__dataclass_fields__"):
+        return {name: to_dict(getattr(obj, name)) for name, *_ in _plan(type(obj))}
     if isinstance(obj, tuple | list):
         return [to_dict(v) for v in obj]
     return obj
@@ -166,7 +179,6 @@ def _integer(value: Any, path: str, meta: dict) -> int:
 
 
 def _convert(value: Any, hint: Any, path: str, meta: dict) -> Any:
-    origin = typing.get_origin(hint)
     if hint is float:
         return _number(value, path, meta)
     if hint is int:
@@ -182,6 +194,7 @@ def _convert(value: Any, hint: Any, path: str, meta: dict) -> Any:
         if limit is not None and len(value) > limit:
             raise InputError(path, f"must be at most {limit} characters, got {len(value)}")
         return value
+    origin = typing.get_origin(hint)
     if origin is Literal:
         choices = typing.get_args(hint)
         if not isinstance(value, str) or value not in choices:
@@ -204,23 +217,25 @@ def _convert(value: Any, hint: Any, path: str, meta: dict) -> Any:
 
 def from_dict(cls: type, data: dict, where: str = "") -> Any:
     """Build ``cls`` from a complete nested dict, checking every field."""
-    hints = _hints(cls)
     kwargs = {}
-    for f in dataclasses.fields(cls):
-        path = f"{where}.{f.name}" if where else f.name
-        hint = hints[f.name]
-        if f.name not in data:
+    variants = getattr(cls, "__variants__", {})
+    for name, hint, meta, nested in _plan(cls):
+        path = f"{where}.{name}" if where else name
+        if name not in data:
             raise InputError(path, "missing")
-        value = data[f.name]
-        if f.name in getattr(cls, "__variants__", {}):  # its selector, earlier in field order, is already checked
-            hint = _variant_class(cls, f.name, {k: to_dict(v) for k, v in kwargs.items()}, where)
-        if dataclasses.is_dataclass(hint):
+        value = data[name]
+        if name in variants:  # its selector, earlier in field order, is already checked
+            section, selector, _ = variants[name]
+            chosen = {section: {selector: getattr(kwargs[section], selector)}}
+            hint = _variant_class(cls, name, chosen, where)
+            nested = True
+        if nested:
             if not isinstance(value, dict):
                 allowed = ", ".join(g.name for g in dataclasses.fields(hint))
                 raise InputError(path, f"must be a table of fields ({allowed})")
-            kwargs[f.name] = from_dict(hint, value, path)
+            kwargs[name] = from_dict(hint, value, path)
         else:
-            kwargs[f.name] = _convert(value, hint, path, dict(f.metadata))
+            kwargs[name] = _convert(value, hint, path, meta)
     obj = cls(**kwargs)
     check = getattr(obj, "check", None)
     if check is not None:

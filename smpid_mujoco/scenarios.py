@@ -18,6 +18,7 @@ fields. The built-ins are the changes below plus every file of ``scenarios/``
 from __future__ import annotations
 
 import copy
+import functools
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -50,12 +51,25 @@ def builtin_names() -> tuple[str, ...]:
     return tuple(BUILTINS) + tuple(n for n in scenario_files() if n not in BUILTINS)
 
 
+@functools.cache
+def _default_data() -> dict:
+    """The default scenario as nested dicts, made once: merge() copies what it changes and never
+    writes into its base, so every resolve can start from this one."""
+    return to_dict(Scenario())
+
+
 def resolve(changes: dict, *, name: str | None = None, where: str = "") -> Scenario:
     """The default scenario with ``changes`` (nested dict) applied, fully validated."""
-    data = merge(to_dict(Scenario()), changes, Scenario, where)
+    return from_dict(Scenario, _laid_over_default(changes, name, where))
+
+
+def _laid_over_default(changes: dict, name: str | None, where: str = "") -> dict:
+    """The default scenario's data with ``changes`` laid over it: every field present, unknown keys
+    refused, values not yet checked (from_dict does that)."""
+    data = merge(_default_data(), changes, Scenario, where)
     if name is not None and "name" not in changes:
         data["name"] = name
-    return from_dict(Scenario, data)
+    return data
 
 
 def read_toml(text_or_bytes: str | bytes, what: str, option: str = "--scenario") -> dict:
@@ -95,12 +109,18 @@ def _changes(spec: str, option: str) -> tuple[dict, str]:
 
 def load(spec: str, overrides: list[dict] = (), *, option: str = "--scenario") -> Scenario:
     """A built-in name or a TOML file path, with ``--set`` overrides (nested dicts) applied in order."""
+    return from_dict(Scenario, scenario_data(spec, overrides, option=option))
+
+
+def scenario_data(spec: str, overrides: list[dict] = (), *, option: str = "--scenario") -> dict:
+    """What load() checks and builds: the spec's scenario with the overrides as complete nested data
+    (a campaign reads base values from it to scale them before anything is built)."""
     changes, default_name = _changes(spec, option)
     try:
         merged: dict = deep_update({}, changes)
         for o in overrides:
             deep_update(merged, o)
-        return resolve(merged, name=default_name)
+        return _laid_over_default(merged, default_name)
     except RecursionError:
         raise InputError(option, "the scenario is nested too deeply") from None
 

@@ -46,9 +46,10 @@ from typing import Any
 
 import numpy as np
 
+from .. import config
 from ..config import to_dict
 from ..errors import InputError
-from ..scenarios import builtin_names, load, read_toml
+from ..scenarios import builtin_names, read_toml, scenario_data
 from ..schema import Scenario
 
 DISTRIBUTIONS = ("uniform", "normal", "relative", "loguniform", "choice", "integer")
@@ -137,14 +138,14 @@ class Campaign:
         fixed = {n: v for n, v in drawn.items() if self.vary[n].kind != "relative"}
         layers = [_nested(self.fixed), _nested(self.grid_points[point]), _nested(fixed)]
         where = f"case {case}"
-        scenario = load(self.base, layers, option=f"vary ({where})")
+        option = f"vary ({where})"
+        data = scenario_data(self.base, layers, option=option)
         relative = {n: v for n, v in drawn.items() if self.vary[n].kind == "relative"}
+        for n, factor in relative.items():  # scaled against the value the rest of the run's layers leave
+            relative[n] = _value_at(data, n, where) * factor
         if relative:
-            data = to_dict(scenario)
-            for n, factor in relative.items():
-                relative[n] = _value_at(data, n, where) * factor
-            scenario = load(self.base, [*layers, _nested(relative)], option=f"vary ({where})")
-        return scenario, {**fixed, **relative}
+            data = scenario_data(self.base, [*layers, _nested(relative)], option=option)
+        return config.from_dict(Scenario, data), {**fixed, **relative}
 
     def to_toml_dict(self) -> dict:
         return {
