@@ -215,8 +215,16 @@ def _convert(value: Any, hint: Any, path: str, meta: dict) -> Any:
     raise TypeError(f"unsupported field type {hint!r} at {path}")  # a bug, not bad input
 
 
-def from_dict(cls: type, data: dict, where: str = "") -> Any:
-    """Build ``cls`` from a complete nested dict, checking every field."""
+def from_dict(cls: type, data: dict, where: str = "", reuse: dict | None = None) -> Any:
+    """Build ``cls`` from a complete nested dict, checking every field.
+
+    ``reuse`` (from :func:`parts`) holds tables already built from these very dict objects: merge()
+    passes unchanged tables on by identity, so a campaign builds and checks only what a case changes.
+    """
+    if reuse is not None:
+        known = reuse.get(id(data))
+        if known is not None:  # (parts() holds each dict, so no other object has its id meanwhile)
+            return known[1]
     kwargs = {}
     variants = getattr(cls, "__variants__", {})
     for name, hint, meta, nested in _plan(cls):
@@ -233,7 +241,7 @@ def from_dict(cls: type, data: dict, where: str = "") -> Any:
             if not isinstance(value, dict):
                 allowed = ", ".join(g.name for g in dataclasses.fields(hint))
                 raise InputError(path, f"must be a table of fields ({allowed})")
-            kwargs[name] = from_dict(hint, value, path)
+            kwargs[name] = from_dict(hint, value, path, reuse)
         else:
             kwargs[name] = _convert(value, hint, path, meta)
     obj = cls(**kwargs)
@@ -241,6 +249,18 @@ def from_dict(cls: type, data: dict, where: str = "") -> Any:
     if check is not None:
         check(where)
     return obj
+
+
+def parts(data: dict, obj: Any, into: dict | None = None) -> dict:
+    """The tables of ``obj`` (built by from_dict from ``data``) by the id of the dict each was built
+    from: from_dict's ``reuse``. The dicts are held with them, so no id is reused while it is kept."""
+    into = {} if into is None else into
+    into[id(data)] = (data, obj)
+    for name, _, _, _ in _plan(type(obj)):
+        value = getattr(obj, name)
+        if hasattr(type(value), "__dataclass_fields__"):
+            parts(data[name], value, into)
+    return into
 
 
 def override(obj: Any, changes: dict, where: str = "") -> Any:

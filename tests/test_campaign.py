@@ -113,6 +113,45 @@ def test_a_row_is_the_serial_run_of_its_scenario_and_draws_are_common_to_the_gri
         assert {k: a[k] for k in c.vary} == {k: b[k] for k in c.vary} and a["case"] == b["case"]
 
 
+def nested(flat):
+    out = {}
+    for key, value in flat.items():
+        *head, last = key.split(".")
+        node = out
+        for part in head:
+            node = node.setdefault(part, {})
+        node[last] = value
+    return out
+
+
+@pytest.mark.parametrize("model_drawn", [False, True])
+def test_a_runs_scenario_is_its_layers_loaded_from_the_base(tmp_path, model_drawn):
+    """Campaign.scenario builds a grid point once and each case's changed tables only (or, when a draw
+    picks the model, layers from the base); a scenario loaded from the base file with every layer at
+    once must be the same, field for field."""
+    params = "l_t = 0.26" if model_drawn else "B1_pitch = 0.0011"
+    (tmp_path / "base.toml").write_text(f"{BASE}[params]\n{params}\n")
+    data = {
+        "base": str(tmp_path / "base.toml"), "cases": 8, "seed": 3,
+        "set": {"run": {"duration": 1.0}, "controller": {"yaw": {"lam": 7.0}}},
+        "grid": {"controller.kind": ["smpid", "boundary-layer"], "initial.yaw": [0.0, 0.1]},
+        "vary": {"initial": {"pitch": {"uniform": [-0.05, 0.05]}}},
+    }  # fmt: skip
+    if model_drawn:  # the base's l_t applies to whichever model is drawn (both have one); rotor: voltages
+        data["vary"]["plant"] = {"model": {"choice": ["standard", "rotondo2013"]}}
+        data["set"]["plant"] = {"actuation": "rotor"}
+    else:
+        data["vary"]["params"] = {"I1": {"relative": 0.2}, "B1_pitch": {"relative": 0.5}}
+    c = from_dict(data)
+    for case in range(8):
+        for point, grid in enumerate(c.grid_points):
+            scenario, drawn = c.scenario(case, point)
+            layers = [data["set"], nested(grid), nested(drawn)]
+            assert scenario == load(str(tmp_path / "base.toml"), layers)
+            if not model_drawn:  # relative to what the base file set
+                assert drawn["params.B1_pitch"] == 0.0011 * c.draws(case)["params.B1_pitch"]
+
+
 def test_every_engine_and_shard_size_gives_the_same_table(tmp_path):
     serial = sweep(load_campaign(write(tmp_path, cases=10, shard=3)), tmp_path / "a", engine_name="serial",
                    quiet=True, report=False).table  # fmt: skip

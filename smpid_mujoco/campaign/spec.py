@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from .. import config
-from ..config import to_dict
+from ..config import merge, to_dict
 from ..errors import InputError
 from ..scenarios import builtin_names, read_toml, scenario_data
 from ..schema import Scenario
@@ -133,19 +133,41 @@ class Campaign:
         return out
 
     def scenario(self, case: int, point: int) -> tuple[Scenario, dict[str, Any]]:
-        """The scenario of run (case, grid point) and the values drawn for it (relative ones resolved)."""
+        """The scenario of run (case, grid point) and the values drawn for it (relative ones resolved).
+
+        Layers, later ones winning: ``base``, ``[set]``, the grid point, the drawn values; a relative
+        draw scales the value the other layers leave. The grid point's scenario is built once
+        (:meth:`_point`) and each case builds and checks only the tables its draws change.
+        """
         drawn = self.draws(case)
         fixed = {n: v for n, v in drawn.items() if self.vary[n].kind != "relative"}
-        layers = [_nested(self.fixed), _nested(self.grid_points[point]), _nested(fixed)]
-        where = f"case {case}"
-        option = f"vary ({where})"
-        data = scenario_data(self.base, layers, option=option)
         relative = {n: v for n, v in drawn.items() if self.vary[n].kind == "relative"}
-        for n, factor in relative.items():  # scaled against the value the rest of the run's layers leave
+        where = f"case {case}"
+        point_data, reuse = self._point(point)
+        if reuse is None:  # a draw picks the model, and with it the [params] table: layered from the base
+            layers = [_nested(self.fixed), _nested(self.grid_points[point]), _nested(fixed)]
+            data = scenario_data(self.base, layers, option=f"vary ({where})")
+        else:
+            data = merge(point_data, _nested(fixed), Scenario)
+        for n, factor in relative.items():
             relative[n] = _value_at(data, n, where) * factor
         if relative:
-            data = scenario_data(self.base, [*layers, _nested(relative)], option=option)
-        return config.from_dict(Scenario, data), {**fixed, **relative}
+            data = merge(data, _nested(relative), Scenario)
+        return config.from_dict(Scenario, data, reuse=reuse), {**fixed, **relative}
+
+    def _point(self, point: int) -> tuple[dict, dict | None]:
+        """Grid point ``point``'s scenario data (base, [set], the point) and its built tables (from_dict's
+        ``reuse``), once per campaign and point. None for the tables when a [vary] field selects a
+        model: merging a new model onto a built point would drop the [params] the base layers set."""
+        cache = self.__dict__.setdefault("_points", {})
+        if point not in cache:
+            data = scenario_data(self.base, [_nested(self.fixed), _nested(self.grid_points[point])], option="grid")
+            selects = any(f"{section}.{name}" in self.vary for section, name, _ in Scenario.__variants__.values())
+            cache[point] = (data, None if selects else config.parts(data, config.from_dict(Scenario, data)))
+        return cache[point]
+
+    def __getstate__(self) -> dict:  # the built points stay in the process that built them
+        return {k: v for k, v in self.__dict__.items() if k != "_points"}
 
     def to_toml_dict(self) -> dict:
         return {
