@@ -28,6 +28,16 @@ LAW = (
  PHI_HI, DLO, DHI, ILO, IHI, FREEZE, KP, KD, KI, E0, RI, LM) = range(len(LAW))  # fmt: skip
 
 
+def _constants(a):
+    """A lane's row of the law's table as a tuple: constants numba keeps in registers, where an array
+    row would be read again after every store into the recording (it cannot rule out that they alias)."""
+    return (  # one per LAW column
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
+        a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
+        a[22], a[23], a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31], a[32],
+    )  # fmt: skip
+
+
 def _output(c, kp, kd, ki, E, ri, lm, xd1, xd2, xd2_dot, x1, x2):
     """SlidingModePID.output for one lane and axis: (v, e1, e2, s, lm)."""
     e1 = xd1 - x1
@@ -79,17 +89,17 @@ def _voltage(m, a, b, gain, u_max):
     return (u_max if u > 0.0 else -u_max), True
 
 
-def _derivatives(p, rotor, friction, vs, u1, u2, q, dq, w, dw, r1, r2, cr):
-    """AnalyticPlant.derivatives for one lane: the 7 rates, and whether math.sin would have raised."""
-    a1, b1, a2, b2 = p[2], p[3], p[4], p[5]
+def _derivatives(I1, I2, a1, b1, a2, b2, Mg, B1p, B2p, B1y, B2y, kg, k1, T11, T10, k2, T21, T20, kc, T0, Tp,
+                 rotor, friction, vs, u1, u2, q, dq, w, dw, r1, r2, cr):  # fmt: skip
+    """AnalyticPlant.derivatives for one lane: the 7 rates, and whether math.sin would have raised.
+    The parameters arrive as scalars (batch._PARAMS order) so that they stay in registers."""
     m1 = (a1 * abs(r1) + b1) * r1
     m2 = (a2 * abs(r2) + b2) * r2
     if rotor:
-        dr1 = (p[12] * u1 - p[14] * r1) / p[13]
-        dr2 = (p[15] * u2 - p[17] * r2) / p[16]
+        dr1 = (k1 * u1 - T10 * r1) / T11
+        dr2 = (k2 * u2 - T20 * r2) / T21
     else:
         dr1 = dr2 = 0.0
-    kc, T0, Tp = p[18], p[19], p[20]
     dcr = (-cr + kc * r1 + kc * T0 * dr1) / Tp
     if friction == 0:
         fq = 0.0 if dq == 0.0 else math.copysign(1.0, dq)
@@ -98,8 +108,8 @@ def _derivatives(p, rotor, friction, vs, u1, u2, q, dq, w, dw, r1, r2, cr):
         fq, fw = math.tanh(dq / vs), math.tanh(dw / vs)
     else:
         fq = fw = 0.0
-    ddq = (m1 - p[6] * math.sin(q) - p[7] * dq - p[8] * fq - p[11] * m1 * dw * math.cos(q) + 0.0) / p[0]
-    ddw = (m2 - p[9] * dw - p[10] * fw - cr + 0.0) / p[1]
+    ddq = (m1 - Mg * math.sin(q) - B1p * dq - B2p * fq - kg * m1 * dw * math.cos(q) + 0.0) / I1
+    ddw = (m2 - B1y * dw - B2y * fw - cr + 0.0) / I2
     return dq, ddq, dw, ddw, dr1, dr2, dcr, math.isinf(q)
 
 
@@ -115,7 +125,9 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
     h6 = h / 6.0
     for i in range(n):
         p = P[i]
-        cy, cp = law[0, i], law[1, i]
+        pp = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],
+              p[15], p[16], p[17], p[18], p[19], p[20])  # fmt: skip
+        cy, cp = _constants(law[0, i]), _constants(law[1, i])
         a1, b1, a2, b2 = p[2], p[3], p[4], p[5]
         kc, T0, Tp = p[18], p[19], p[20]
         iy, ip, main_gain, tail_gain, u_max = act[i, 0], act[i, 1], act[i, 2], act[i, 3], act[i, 4]
@@ -129,6 +141,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
         u2 = 0.0
         rows[i] = n_steps
         status[i] = 0
+        r = rec[i]
+        kept = (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
         for step in range(n_steps + 1):
             yaw, pitch, yaw_rate, pitch_rate = phi, psi, dphi, dpsi
             if not (
@@ -151,7 +165,6 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
             else:
                 ut, um = iy * v_yaw, ip * v_pitch
                 sat_tail = sat_main = False
-            r = rec[i]
             r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
             r[4, step] = 1.0 if sat_tail else 0.0
             r[5, step] = 1.0 if sat_main else 0.0
@@ -169,17 +182,17 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
             failed = False
             for _ in range(substeps):
                 x = (psi, dpsi, phi, dphi, tau1, tau2, mr)
-                a0, a_1, a_2, a_3, a_4, a_5, a_6, f1 = _derivatives(p, rotor, friction, vs, u1, u2, *x)
+                a0, a_1, a_2, a_3, a_4, a_5, a_6, f1 = _derivatives(*pp, rotor, friction, vs, u1, u2, *x)
                 b0, b_1, b_2, b_3, b_4, b_5, b_6, f2 = _derivatives(
-                    p, rotor, friction, vs, u1, u2, x[0] + half * a0, x[1] + half * a_1, x[2] + half * a_2,
+                    *pp, rotor, friction, vs, u1, u2, x[0] + half * a0, x[1] + half * a_1, x[2] + half * a_2,
                     x[3] + half * a_3, x[4] + half * a_4, x[5] + half * a_5, x[6] + half * a_6,
                 )  # fmt: skip
                 c0, c_1, c_2, c_3, c_4, c_5, c_6, f3 = _derivatives(
-                    p, rotor, friction, vs, u1, u2, x[0] + half * b0, x[1] + half * b_1, x[2] + half * b_2,
+                    *pp, rotor, friction, vs, u1, u2, x[0] + half * b0, x[1] + half * b_1, x[2] + half * b_2,
                     x[3] + half * b_3, x[4] + half * b_4, x[5] + half * b_5, x[6] + half * b_6,
                 )  # fmt: skip
                 d0, d_1, d_2, d_3, d_4, d_5, d_6, f4 = _derivatives(
-                    p, rotor, friction, vs, u1, u2, x[0] + h * c0, x[1] + h * c_1, x[2] + h * c_2,
+                    *pp, rotor, friction, vs, u1, u2, x[0] + h * c0, x[1] + h * c_1, x[2] + h * c_2,
                     x[3] + h * c_3, x[4] + h * c_4, x[5] + h * c_5, x[6] + h * c_6,
                 )  # fmt: skip
                 failed = failed or f1 or f2 or f3 or f4  # math.sin(inf) raises in the serial plant
@@ -194,11 +207,14 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
                 rows[i] = step
                 status[i] = 2
                 break
-            last[i, 0], last[i, 1], last[i, 2], last[i, 3], last[i, 4], last[i, 5] = gains
+            kept = gains
+        last[i, 0], last[i, 1], last[i, 2], last[i, 3], last[i, 4], last[i, 5] = kept
 
 
 if njit is not None:
-    _output, _update, _voltage, _derivatives = (njit(cache=True)(f) for f in (_output, _update, _voltage, _derivatives))
+    _constants, _output, _update, _voltage, _derivatives = (
+        njit(cache=True)(f) for f in (_constants, _output, _update, _voltage, _derivatives)
+    )
     kernel = njit(cache=True)(_lanes)
 else:
     kernel = None
