@@ -540,6 +540,13 @@ MUTANTS = [
         "test_batch",
     ),
     (
+        M + "batch.py",
+        "        if not np.array_equal(stacked, np.broadcast_to(ref, stacked.shape), equal_nan=True):",
+        "        if name != 'dof_damping' and not np.array_equal(stacked, np.broadcast_to(ref, stacked.shape)):",
+        "MuJoCo lanes: a lane's own damping not written into the batch (expand)",
+        "test_batch",
+    ),
+    (
         M + "batch_kernel.py",
         "    s = e2 + 2.0 * lam * e1 + c[LAM2] * E\n",
         "    s = e2 + 2.0 * lam * e1\n",
@@ -559,6 +566,20 @@ MUTANTS = [
         "                mr += kc * T0 * (t1 - tau1)\n",
         "batch kernel: the lead impulse without its 1/Tp",
         "test_batch",
+    ),
+    (
+        M + "batch_kernel.py",
+        "        dr1 = (k1 * u1 - T10 * r1) / T11\n",
+        "        dr1 = (k1 * u1 - T10 * r1) / T10\n",
+        "batch kernel: the main rotor's lag over the wrong time constant",
+        "test_batch",
+    ),
+    (
+        M + "campaign/spec.py",
+        "data = merge(point_data, _nested(fixed), Scenario)",
+        "data = merge(point_data, {}, Scenario)",
+        "campaign: a case's draws not laid over its grid point's scenario",
+        "test_campaign",
     ),
     (
         M + "campaign/spec.py",

@@ -421,10 +421,44 @@ def mujoco_batchable(scenario: Scenario) -> bool:
     return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")))
 
 
+def _model_field(model, name: str) -> np.ndarray:
+    return np.asarray(getattr(model.opt, name[4:])) if name.startswith("opt.") else getattr(model, name)
+
+
+def _lane_models(batch, models: list) -> None:
+    """Give lane i of ``batch`` the model ``models[i]`` (compiled from one spec, parameters differing).
+
+    The fields in which some lane's model differs from the batch's are written per lane
+    (``Batch.expand``: every value, the compiler's derived ones too — body_invweight0, dof_M0, ... — so
+    no set_const is needed and each lane is its own model bit for bit); steps then run as fast as on one
+    shared model. Where a differing field cannot be expanded, each lane runs on its own model
+    (``set_models``, ≈ 20 % slower steps: 256 models' memory instead of one)."""
+    from mujoco.batch import MODEL_FIELDS
+
+    base = batch.model
+    arrays = [a for a in dir(base) if not a.startswith("_") and isinstance(getattr(base, a), np.ndarray)]
+    names = sorted(set(arrays) | {f for f in MODEL_FIELDS if f.startswith("opt.")})
+    differing = {}
+    for name in names:
+        ref = _model_field(base, name)
+        values = [_model_field(m, name) for m in models]
+        if any(v.shape != ref.shape for v in values):
+            differing = None  # another layout: set_models says why, if it refuses too
+            break
+        stacked = np.stack(values)
+        if not np.array_equal(stacked, np.broadcast_to(ref, stacked.shape), equal_nan=True):
+            differing[name] = stacked
+    if differing is None or not set(differing) <= set(MODEL_FIELDS):
+        batch.set_models(models)
+        return
+    for name, stacked in differing.items():
+        batch.expand(name)[...] = stacked.reshape(batch.expand(name).shape)
+
+
 def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajectory]:
     """MuJoCo lanes in lockstep: the law and actuation over lanes (numpy, as :func:`run_batch`), every
     lane's MjData stepped by one ``mujoco.batch.Batch`` call per control step (``nthread`` threads, 0: all
-    cores), each on its own compiled model (``set_models``: lanes differ in parameters). Each step does
+    cores), each on its own compiled model (:func:`_lane_models`: lanes differ in parameters). Each step does
     what plants.mujoco_plant.MujocoPlant.step does — in torque actuation the rotor values and thrusts in
     ``ctrl``, in rotor actuation the voltages and the thrusts of each motor's mean moment over the step
     (Simpson's rule, mujoco_plant._mean_moment), and the gyroscopic moment at mid-step in
@@ -457,7 +491,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
         a_main, a_tail = p0._a_main, p0._a_tail
         u_main_motor, u_tail_motor = p0._u_main_motor, p0._u_tail_motor
     batch = Batch(p0.model, n, nthread=nthread, persistent=True)
-    batch.set_models([p.model for p in plants])
+    _lane_models(batch, [p.model for p in plants])
     qpos, qvel, act, ctrl = (batch.bind(f) for f in ("qpos", "qvel", "act", "ctrl"))
     qfrc, qacc, clock = batch.bind("qfrc_applied"), batch.bind("qacc"), batch.bind("time")
     for i, p in enumerate(plants):  # MujocoPlant.reset's state

@@ -37,7 +37,12 @@ def lanes(actuation: str, option: dict, n: int = 6, kind: str = "analytic") -> l
         lane = {
             "plant": {"kind": kind, "actuation": actuation},
             "run": {"duration": 3.0 if kind == "analytic" else 2.0},
-            "params": {"I1": 0.068 * (1 + 0.2 * rng.uniform(-1, 1)), "kc": rng.uniform(-0.24, 0.24)},
+            "params": {
+                "I1": 0.068 * (1 + 0.2 * rng.uniform(-1, 1)),
+                "kc": rng.uniform(-0.24, 0.24),
+                "B1_yaw": 0.1 * (1 + 0.3 * rng.uniform(-1, 1)),
+                "Mg": 0.32 * (1 + 0.1 * rng.uniform(-1, 1)),
+            },  # fmt: skip
             "initial": {"pitch": rng.uniform(-0.1, 0.1), "yaw_rate": rng.uniform(-0.05, 0.05)},
             "reference": {"yaw": {"setpoint": rng.uniform(-0.5, 0.5)}},
             "controller": {"kind": KINDS[i % len(KINDS)], "pitch": {"lam": 30.0 * (1 + 0.5 * rng.uniform(-1, 1))}},
