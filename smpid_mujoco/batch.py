@@ -29,7 +29,7 @@ import dataclasses
 
 import numpy as np
 
-from .batch_kernel import LAW
+from .batch_kernel import INDICES, LANE, LAW, mujoco_controls
 from .batch_kernel import kernel as compiled
 from .controller import SlidingModePID
 from .loop import ClosedLoop, _failure, _left_bounds, make_plant, simulate
@@ -233,6 +233,14 @@ def _law_table(controllers: list[SlidingModePID]) -> np.ndarray:
     return np.array([row(c) for c in controllers], dtype=float)
 
 
+def _use_numba(kernel: str) -> bool:
+    if kernel not in ("auto", "numba", "numpy"):
+        raise ValueError(f"kernel must be auto, numba or numpy, not {kernel!r}")
+    if kernel == "numba" and compiled is None:
+        raise ImportError("the numba kernel needs numba: pip install 'smpid-mujoco[batch]'")
+    return compiled is not None and kernel != "numpy"
+
+
 def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajectory]:
     """The runs of ``scenarios`` (all batchable, all of one shape) in lockstep; one trajectory per lane.
 
@@ -240,11 +248,7 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     step by step), or "auto" (numba where it is installed)."""
     if not scenarios:
         return []
-    if kernel not in ("auto", "numba", "numpy"):
-        raise ValueError(f"kernel must be auto, numba or numpy, not {kernel!r}")
-    if kernel == "numba" and compiled is None:
-        raise ImportError("the numba kernel needs numba: pip install 'smpid-mujoco[batch]'")
-    use_numba = compiled is not None and kernel != "numpy"
+    use_numba = _use_numba(kernel)
     first = shape(scenarios[0])
     if any(not batchable(s) or shape(s) != first for s in scenarios):
         raise ValueError("run_batch takes batchable scenarios of one shape (see batchable, shape)")
@@ -389,9 +393,20 @@ def _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, f
     at = np.zeros((n, 4))
     friction_code = {"sign": 0, "smooth": 1, "none": 2}[friction]
     compiled(n_steps, dt, h, k, rotor, friction_code, vs, P, law, act, x0, ref, bounds, rec, last, rows, status, at)
+    return _lane_trajectories(scenarios, refs, dt, rec, last, rows, status, at)
+
+
+def _lane_trajectories(scenarios, refs, dt, rec, last, rows, status, at, serial=None) -> list[Trajectory]:
+    """The compiled kernels' lanes as trajectories: rec (lane, 6, step), last (lane, 6), rows, status
+    (1: left its bounds, at the state where; 2: the plant failed), as batch_kernel writes them.
+    ``serial``: lanes run again serially (MuJoCo warned in them), by index."""
+    n_steps = rec.shape[2]
     times = np.arange(n_steps) * dt
     out = []
     for i, s in enumerate(scenarios):
+        if serial and i in serial:
+            out.append(serial[i])
+            continue
         m = int(rows[i])
         t = m * dt
         diverged = None
@@ -455,7 +470,20 @@ def _lane_models(batch, models: list) -> None:
         batch.expand(name)[...] = stacked.reshape(batch.expand(name).shape)
 
 
-def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajectory]:
+def _step_live(batch, nstep: int, alive, again, clock) -> None:
+    """One ``Batch.step`` of the live lanes; a lane MuJoCo failed or warned in (a warning resets its MjData,
+    its clock too) leaves them, marked to run ``again`` serially."""
+    before = clock.copy()
+    ids = None if alive.all() else np.flatnonzero(alive)  # (a subset costs a few % more)
+    try:
+        batch.step(ids, nstep=nstep)
+    except Exception:  # noqa: BLE001 - MuJoCo's error in some lanes: those run serially
+        again[alive] = True
+    again |= alive & ~(clock > before)
+    alive &= ~again
+
+
+def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str = "auto") -> list[Trajectory]:
     """MuJoCo lanes in lockstep: the law and actuation over lanes (numpy, as :func:`run_batch`), every
     lane's MjData stepped by one ``mujoco.batch.Batch`` call per control step (``nthread`` threads, 0: all
     cores), each on its own compiled model (:func:`_lane_models`: lanes differ in parameters). Each step does
@@ -463,13 +491,16 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
     ``ctrl``, in rotor actuation the voltages and the thrusts of each motor's mean moment over the step
     (Simpson's rule, mujoco_plant._mean_moment), and the gyroscopic moment at mid-step in
     ``qfrc_applied`` — so a lane equals the serial run.
-    A lane in which MuJoCo warns (it resets that MjData) is run again serially, from the start."""
+    A lane in which MuJoCo warns (it resets that MjData) is run again serially, from the start.
+    ``kernel``: what computes the lanes' controls between steps — "numba" (batch_kernel.mujoco_controls,
+    one call per step), "numpy" (arrays over lanes), "auto" (numba where it is installed)."""
     from mujoco.batch import Batch
 
     from .plants import mujoco_plant
 
     if not scenarios:
         return []
+    use_numba = _use_numba(kernel)
     first = shape(scenarios[0])
     if any(not mujoco_batchable(s) or shape(s) != first for s in scenarios):
         raise ValueError("run_mujoco_batch takes MuJoCo-batchable scenarios of one shape")
@@ -507,9 +538,48 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
             for s, plant in zip(scenarios, plants)
         ]
         refs[axis] = [np.array([c[k] for c in consts], dtype=float) for k in range(3)]
-    act_on = _acting(ly, lp, refs, policies, [s.params for s in scenarios], rotor)
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
+    if use_numba:
+        lane = {
+            "iy": [p.actuation.inertia_yaw for p in policies], "ip": [p.actuation.inertia_pitch for p in policies],
+            "a1": a1, "b1": b1, "a2": a2, "b2": b2, "inv_lm": inv_lm, "inv_lt": inv_lt, "kgy": kgy,
+            "max_angle": max_angle, "max_rate": max_rate,
+        }  # fmt: skip
+        for axis, names in (("yaw", ("ry", "ry_d", "ry_dd")), ("pitch", ("rp", "rp_d", "rp_dd"))):
+            lane.update(zip(names, refs[axis]))
+        if rotor:
+            lane.update(main_half=c1, main_full=c2, tail_half=c3, tail_full=c4, g1=g1, g2=g2)
+            lane["main_gain"] = [p.actuation.main_motor.gain for p in policies]
+            lane["tail_gain"] = [p.actuation.tail_motor.gain for p in policies]
+            lane["u_max"] = [p.actuation.u_max for p in policies]
+        K = np.column_stack([np.broadcast_to(np.asarray(lane.get(name, 0.0), dtype=float), n) for name in LANE])
+        law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
+        ix = np.array([getattr(p0, f"_{name}") for name in INDICES], dtype=np.int64)
+        rec = np.empty((n, 6, n_steps))
+        last = np.full((n, 6), np.nan)
+        rows = np.full(n, n_steps, dtype=np.int64)
+        status = np.zeros(n, dtype=np.int64)
+        at = np.zeros((n, 4))
+        alive = np.ones(n, dtype=bool)
+        again = np.zeros(n, dtype=bool)
+        yaw_acc = np.zeros(n)
+        for step in range(n_steps + 1):
+            mujoco_controls(
+                step, 0.5 * dt, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc,
+                rec, last, rows, status, at,
+            )  # fmt: skip
+            if step == n_steps or not alive.any():
+                break
+            _step_live(batch, nstep, alive, again, clock)
+            yaw_acc = qacc[:, vy].copy()
+        mujoco_plant._WARNINGS.clear()  # the lanes they came from run again serially
+        serial = {}
+        for i in np.flatnonzero(again):
+            full = simulate(scenarios[i])
+            serial[int(i)] = Trajectory({k: full[k] for k in _LANE_COLUMNS if k in full.arrays}, full.meta)
+        return _lane_trajectories(scenarios, refs, dt, rec, last, rows, status, at, serial)
+    act_on = _acting(ly, lp, refs, policies, [s.params for s in scenarios], rotor)
     rec = {c: np.empty((n_steps, n)) for c in ("yaw", "pitch", "u_tail", "u_main")}
     rec.update({c: np.empty((n_steps, n), dtype=bool) for c in ("sat_tail", "sat_main")})
     gains = [f"{g}_{axis}" for axis in AXES for g in ("kp", "kd", "ki")]
@@ -550,14 +620,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0) -> list[Trajec
             gyro = -kgy * m1 * (v[:, vy] + half * yaw_acc) * np.cos(q[:, qp] + half * v[:, vp])
             qfrc[:, vy] = 0.0
             qfrc[:, vp] = gyro + 0.0
-            before = clock.copy()
-            ids = np.flatnonzero(alive)
-            try:
-                batch.step(ids, nstep=nstep)
-            except Exception:  # noqa: BLE001 - MuJoCo's error in some lanes: those run serially
-                again[ids] = True
-            again |= alive & ~(clock > before)  # a warning resets that lane's MjData (its clock too)
-            alive &= ~again
+            _step_live(batch, nstep, alive, again, clock)
             yaw_acc = qacc[:, vy].copy()
     if mujoco_plant._WARNINGS:
         mujoco_plant._WARNINGS.clear()  # the lanes they came from run again serially

@@ -211,10 +211,102 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
         last[i, 0], last[i, 1], last[i, 2], last[i, 3], last[i, 4], last[i, 5] = kept
 
 
+# a MuJoCo lane's constants, as mujoco_controls reads them (batch._mujoco_constants makes the table)
+LANE = (
+    "iy", "ip", "main_gain", "tail_gain", "u_max", "a1", "b1", "a2", "b2", "inv_lm", "inv_lt", "kgy",
+    "main_half", "main_full", "tail_half", "tail_full", "g1", "g2", "max_angle", "max_rate", "ry", "ry_d", "ry_dd",
+    "rp", "rp_d", "rp_dd",
+)  # fmt: skip
+# the model's indices it writes and reads (MujocoPlant's): qpos, qvel, act, ctrl, in this order
+INDICES = ("qyaw", "qpitch", "vyaw", "vpitch", "a_main", "a_tail", "u_lead", "u_lag", "u_main_thrust",
+           "u_tail_thrust", "u_main_motor", "u_tail_motor")  # fmt: skip
+
+
+def _mujoco_controls(
+    step, half, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc, rec, last, rows, status, at
+):
+    """One control step of every live MuJoCo lane, everything before ``Batch.step``: the loop's bound
+    check, the law on both axes and the actuation (ClosedLoop), the row and the gains it used, the law's
+    update, then MujocoPlant.step's inputs (rotor values or voltages and the thrusts in ``ctrl``, the
+    gyroscopic moment at mid-step in ``qfrc_applied``). ``law``: (axis, lane, LAW), its state columns
+    updated in place; K: (lane, LANE); ix: INDICES; rec, last, rows, status, at as in _lanes."""
+    qy, qp, vy, vp, a_main, a_tail = ix[0], ix[1], ix[2], ix[3], ix[4], ix[5]
+    u_lead, u_lag, u_mth, u_tth, u_mm, u_tm = ix[6], ix[7], ix[8], ix[9], ix[10], ix[11]
+    n_steps = rec.shape[2]
+    for i in range(qpos.shape[0]):
+        if not alive[i]:
+            continue
+        k = K[i]
+        yaw, pitch, yaw_rate, pitch_rate = qpos[i, qy], qpos[i, qp], qvel[i, vy], qvel[i, vp]
+        max_angle, max_rate = k[18], k[19]
+        if not (
+            abs(yaw) <= max_angle and abs(pitch) <= max_angle and abs(yaw_rate) <= max_rate
+            and abs(pitch_rate) <= max_rate
+        ):  # fmt: skip
+            rows[i] = step
+            status[i] = 1
+            at[i, 0], at[i, 1], at[i, 2], at[i, 3] = yaw, pitch, yaw_rate, pitch_rate
+            alive[i] = False
+            continue
+        if step == n_steps:
+            continue
+        cy, cp = law[0, i], law[1, i]
+        ry = k[20]
+        rp = k[23]
+        v_yaw, ye1, ye2, ys, ylm = _output(
+            cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM], ry, k[21], k[22], yaw, yaw_rate
+        )
+        v_pitch, pe1, pe2, ps, plm = _output(
+            cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM], rp, k[24], k[25], pitch, pitch_rate
+        )
+        cy[LM] = ylm
+        cp[LM] = plm
+        a1, b1, a2, b2 = k[5], k[6], k[7], k[8]
+        if rotor:  # pitch first, as RotorActuation.apply
+            um, sat_main = _voltage(k[1] * v_pitch, a1, b1, k[2], k[4])
+            ut, sat_tail = _voltage(k[0] * v_yaw, a2, b2, k[3], k[4])
+        else:
+            ut, um = k[0] * v_yaw, k[1] * v_pitch
+            sat_tail = sat_main = False
+        r = rec[i]
+        r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
+        r[4, step] = 1.0 if sat_tail else 0.0
+        r[5, step] = 1.0 if sat_main else 0.0
+        last[i, 0], last[i, 1], last[i, 2] = cy[KP], cy[KD], cy[KI]
+        last[i, 3], last[i, 4], last[i, 5] = cp[KP], cp[KD], cp[KI]
+        ykp, ykd, yki, yE, yri = _update(cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], ye1, ye2, ys, ry, sat_tail)
+        cy[KP], cy[KD], cy[KI], cy[E0], cy[RI] = ykp, ykd, yki, yE, yri
+        pkp, pkd, pki, pE, pri = _update(cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], pe1, pe2, ps, rp, sat_main)
+        cp[KP], cp[KD], cp[KI], cp[E0], cp[RI] = pkp, pkd, pki, pE, pri
+        # ---- MujocoPlant.step, up to mj_step ----
+        c = ctrl[i]
+        if rotor:
+            m1 = _mean_moment(act[i, a_main], um, k[12], k[13], k[16], a1, b1)
+            m2 = _mean_moment(act[i, a_tail], ut, k[14], k[15], k[17], a2, b2)
+            c[u_mm] = um
+            c[u_tm] = ut
+            c[u_lead] = um
+            c[u_lag] = um
+        else:
+            m1, m2 = um, ut
+            tau1 = 2.0 * m1 / (b1 + math.sqrt(b1 * b1 + 4.0 * a1 * abs(m1)))
+            c[u_lead] = tau1
+            c[u_lag] = tau1
+        c[u_mth] = m1 * k[9]
+        c[u_tth] = m2 * k[10]
+        gyro = -k[11] * m1 * (yaw_rate + half * yaw_acc[i]) * math.cos(pitch + half * pitch_rate)
+        qfrc[i, vy] = 0.0
+        qfrc[i, vp] = gyro + 0.0
+
+
 if njit is not None:
+    from .plants.mujoco_plant import _mean_moment as _serial_mean_moment  # the serial plant's, compiled
+
+    _mean_moment = njit(cache=True)(_serial_mean_moment)
     _constants, _output, _update, _voltage, _derivatives = (
         njit(cache=True)(f) for f in (_constants, _output, _update, _voltage, _derivatives)
     )
     kernel = njit(cache=True)(_lanes)
+    mujoco_controls = njit(cache=True)(_mujoco_controls)
 else:
-    kernel = None
+    kernel = mujoco_controls = None

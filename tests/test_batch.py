@@ -108,14 +108,15 @@ MUJOCO_OPTIONS = {
 }
 
 
+@pytest.mark.parametrize("kernel", ["numpy", "numba"])
 @pytest.mark.parametrize("actuation", ["torque", "rotor"])
 @pytest.mark.parametrize("name", MUJOCO_OPTIONS)
-def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation):
+def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation, kernel):
     from smpid_mujoco.batch import mujoco_batchable, run_mujoco_batch
 
     scenarios = lanes(actuation, MUJOCO_OPTIONS[name], kind="mujoco")
     assert all(mujoco_batchable(s) for s in scenarios)
-    batch = run_mujoco_batch(scenarios)
+    batch = run_mujoco_batch(scenarios, kernel=kernel)
     for lane, s in zip(batch, scenarios):
         serial = simulate(s)
         assert len(lane) == len(serial) and lane.diverged == serial.diverged
