@@ -1,12 +1,11 @@
-"""Campaign throughput, measured side by side in one run: run-steps per second of a campaign on each
-engine against one serial ``simulate`` process, Dask on one machine against the local engine (1 and 2
-workers), the projected wall time of 10,000 runs x 10 s per plant, and a sweep's peak memory.
+"""Campaign throughput, measured side by side in one run: run-steps per second of each engine against
+one serial ``simulate`` process, the batch engine's MuJoCo lanes against the physics floor (bare
+open-loop ``mujoco.batch.Batch`` stepping of the same model with the same threads), the analytic lanes
+against serial runs, 10,000 runs x 10 s per plant (analytic measured, MuJoCo projected from the
+measured rate), Dask on one machine against the batch engine with 1 and 2 workers (both run shards of
+lanes), and a 10,000-run sweep's peak memory. Issue 13's targets are printed beside the figures.
 
     .venv/bin/python scripts/campaign_benchmark.py [--runs 256] [--duration 10]
-
-Issue 13's targets for the batched engine (mujoco.batch lockstep, a vectorised analytic RK4) are printed
-beside the figures; that engine does not exist yet, so those lines say what the process-parallel engines
-reach instead.
 """
 
 from __future__ import annotations
@@ -54,27 +53,35 @@ def serial_rate(kind: str, duration: float, repeats: int = 5) -> float:
     return s.run.n_steps / statistics.median(times)
 
 
-def batch_rate(duration: float, lanes: int = 256) -> float:
+def batch_rate(duration: float, lanes: int = 256, repeats: int = 3) -> float:
     """Run-steps per second of one run_batch of ``lanes`` analytic runs, in this process (one core)."""
     from smpid_mujoco.batch import run_batch
 
     c = campaign("analytic", lanes, duration, lanes)
     scenarios = [c.scenario(k, 0)[0] for k in range(lanes)]
     run_batch(scenarios[:1])  # numba's compiled kernel loaded (or compiled, once per machine) first
-    t0 = time.perf_counter()
-    run_batch(scenarios)
-    return lanes * scenarios[0].run.n_steps / (time.perf_counter() - t0)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run_batch(scenarios)
+        times.append(time.perf_counter() - t0)
+    return lanes * scenarios[0].run.n_steps / statistics.median(times)
 
 
-def physics_floor(nsim: int = 256, steps: int = 2000) -> float:
+def physics_floor(nsim: int = 256, steps: int = 2000, moving: bool = False) -> float:
     """Run-steps per second of bare open-loop mujoco.batch.Batch stepping of models/trms.xml, one thread
-    per core: what no closed loop on MuJoCo can beat (the issue's physics floor)."""
+    per core: what no closed loop on MuJoCo can beat (the issue's physics floor). ``moving``: with
+    constant non-zero inputs, so the beam moves as in a closed-loop run (at rest, stepping is cheaper)."""
+    import numpy as np
     from mujoco.batch import Batch
 
     from smpid_mujoco.model import compile_model
     from smpid_mujoco.params import TRMSParams
 
     batch = Batch(compile_model(TRMSParams()), nsim, nthread=os.cpu_count() or 1, persistent=True)
+    if moving:
+        ctrl = batch.bind("ctrl")
+        ctrl[:] = 0.05 * np.random.default_rng(0).uniform(-1.0, 1.0, ctrl.shape)
     batch.step(nstep=1)
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -115,46 +122,59 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=10.0)
     args = ap.parse_args()
     cores = os.cpu_count() or 1
+    steps_10k = 10_000 * round(10.0 / 0.001)
     print(f"{args.runs} runs of {args.duration:g} s at 1 ms per engine; {cores} cores")
-    for kind in ("mujoco", "analytic"):
-        one = serial_rate(kind, args.duration)
-        local = engine_rate(kind, args.runs, args.duration, "local", None, 64)
-        print(
-            f"{kind:<8} serial simulate {one / 1e3:7.1f} k run-steps/s; local engine ({cores} workers) "
-            f"{local / 1e3:7.1f} k run-steps/s = {local / one:.2f} x one serial process "
-            f"(batch target: mujoco >= 2 x, analytic >= 100 x)"
-        )
-        steps = 10_000 * 10_000
-        print(f"{kind:<8} 10,000 runs x 10 s on the local engine: {steps / local / 60:.1f} min (projected)")
-        if kind == "mujoco":
-            lanes = engine_rate(kind, args.runs, args.duration, "batch", None, 64)
-            print(f"mujoco   batch engine (MuJoCo lanes, {cores} workers): {lanes / 1e3:7.1f} k run-steps/s = "
-                  f"{lanes / one:.2f} x one serial process")  # fmt: skip
-            floor = physics_floor()
-            print(
-                f"mujoco   physics floor (bare mujoco.batch.Batch, {cores} threads): {floor / 1e3:7.1f} k run-steps/s; "
-                f"the local engine is {local / floor:.2f} x it, the batch engine {lanes / floor:.2f} x "
-                "(target >= 0.9 x); 10,000 x 10 s at the floor: "
-                f"{steps / floor / 60:.1f} min"
-            )
+    # ---- MuJoCo ----
+    one = serial_rate("mujoco", args.duration)
+    local = engine_rate("mujoco", args.runs, args.duration, "local", None, 64)
+    floors = [physics_floor()]
+    lanes = engine_rate("mujoco", max(args.runs, 512), args.duration, "batch", None, 256)
+    floors.append(physics_floor())
+    moving = physics_floor(moving=True)
+    floor = statistics.median(floors)
+    print(f"mujoco   serial simulate {one / 1e3:7.1f} k run-steps/s")
+    print(f"mujoco   local engine ({cores} workers, runs one by one): {local / 1e3:7.1f} k run-steps/s = "
+          f"{local / one:.2f} x serial")  # fmt: skip
+    print(
+        f"mujoco   batch engine ({cores} workers, lanes): {lanes / 1e3:7.1f} k run-steps/s = "
+        f"{lanes / one:.2f} x serial (target >= 2 x)"
+    )
+    print(
+        f"mujoco   physics floor, bare mujoco.batch.Batch at rest, {cores} threads: {floor / 1e3:7.1f} k run-steps/s "
+        f"(before and after: {floors[0] / 1e3:.0f}, {floors[1] / 1e3:.0f}); moving (constant inputs): "
+        f"{moving / 1e3:.0f} k = {moving / floor:.2f} x at rest"
+    )
+    print(
+        f"mujoco   batch engine = {lanes / floor:.2f} x the floor at rest (target >= 0.9 x), "
+        f"{lanes / moving:.2f} x the moving floor; the local engine {local / floor:.2f} x"
+    )
+    print(
+        f"mujoco   10,000 runs x 10 s: batch engine {steps_10k / lanes / 60:.1f} min (projected from its rate), "
+        f"at the floor {steps_10k / floor / 60:.1f} min -> {floor / lanes:.2f} x it (target <= 1.2 x)"
+    )
+    # ---- analytic ----
     one = serial_rate("analytic", args.duration)
+    local = engine_rate("analytic", args.runs, args.duration, "local", None, 64)
     lane = batch_rate(args.duration)
+    print(f"analytic serial simulate {one / 1e3:7.1f} k run-steps/s; local engine {local / one:.1f} x serial")
+    print(f"analytic run_batch of 256 lanes, one core: {lane / 1e3:7.1f} k run-steps/s = {lane / one:.1f} x serial")
+    t0 = time.perf_counter()
+    batched = engine_rate("analytic", 10_000, 10.0, "batch", None, 256)
+    wall = time.perf_counter() - t0
     print(
-        f"analytic run_batch of 256 lanes, one core: {lane / 1e3:7.1f} k run-steps/s = {lane / one:.1f} x one serial "
-        "simulate (target >= 100 x)"
+        f"analytic 10,000 runs x 10 s, batch engine ({cores} workers): {wall:.1f} s wall, "
+        f"{batched / 1e3:7.1f} k run-steps/s = {batched / one:.1f} x serial (target >= 100 x; well under a minute)"
     )
-    batched = engine_rate("analytic", args.runs, args.duration, "batch", None, 128)
-    print(
-        f"analytic, batch engine ({cores} workers): {batched / 1e3:7.1f} k run-steps/s = "
-        f"{batched / one:.1f} x one serial"
-    )
-    print(f"analytic 10,000 runs x 10 s on the batch engine: {10_000 * 10_000 / batched / 60:.1f} min (projected)")
+    # ---- Dask on this machine against the batch engine: the same shards of lanes ----
     rates = {}
-    for engine, workers in (("local", 1), ("local", 2), ("dask", 1), ("dask", 2)):
-        rates[(engine, workers)] = engine_rate("analytic", args.runs, args.duration, engine, workers, 64)
-        print(f"analytic, {engine} engine, {workers} worker(s): {rates[(engine, workers)] / 1e3:7.1f} k run-steps/s")
+    for engine, workers in (("batch", 1), ("dask", 1), ("batch", 2), ("dask", 2)):
+        rates[(engine, workers)] = engine_rate("analytic", 10_000, 10.0, engine, workers, 256)
+        rate = rates[(engine, workers)]
+        print(f"analytic 10,000 runs, {engine} engine, {workers} worker(s): {rate / 1e3:7.1f} k run-steps/s")
     for w in (1, 2):
-        print(f"dask / local with {w} worker(s): {rates[('dask', w)] / rates[('local', w)]:.2f} x (target >= 0.9 x)")
+        ratio = rates[("dask", w)] / rates[("batch", w)]
+        print(f"dask / batch engine with {w} worker(s): {ratio:.2f} x (target >= 0.9 x the local engine)")
+    print(f"dask (lanes) / local engine (runs one by one, {cores} workers): {rates[('dask', 2)] / local:.1f} x")
     t0 = time.perf_counter()
     rss = peak_rss(10_000, 0.5)
     print(f"a 10,000-run sweep of 0.5 s analytic runs, batch engine: {time.perf_counter() - t0:.0f} s, "

@@ -8,15 +8,17 @@
   in the last bit, under ``smooth`` friction), so its table equals the others'.
 - ``local``: a pool of worker processes, one per core; work goes out in small tasks (TASK_RUNS runs) so the
   progress bar moves, and comes back into whole shards here.
-- ``dask``: a Dask cluster, one task per shard; ``address=None`` starts a local cluster (one worker process
-  per core, one thread each, on 127.0.0.1), else the scheduler at ``address`` is used (started with
-  ``dask scheduler`` / ``dask worker`` on any number of machines, each with this package installed).
+- ``dask``: a Dask cluster, one task per shard, its runs as lanes as on ``batch``; ``address=None``
+  starts a local cluster (one worker process per core, one thread each, on 127.0.0.1), else the
+  scheduler at ``address`` is used (started with ``dask scheduler`` / ``dask worker`` on any number of
+  machines, each with this package installed).
 
 The rows are the same on every engine: a run depends only on (campaign, run index).
 """
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 import os
 import signal
@@ -109,6 +111,7 @@ def dask(
             processes=True,
             host="127.0.0.1",
             dashboard_address=None,
+            silence_logs=logging.CRITICAL,  # a worker's heartbeat racing the shutdown logged a traceback
         )
         client = Client(cluster)
     else:
@@ -117,7 +120,8 @@ def dask(
         except (OSError, TimeoutError) as exc:
             raise InputError("--address", f"no Dask scheduler reachable at {address} ({exc})") from None
     try:
-        futures = [client.submit(run_shard, campaign, j, pure=False, key=f"shard-{j}") for j in shards]
+        # a task is a shard of whole batches: its runs go as lanes where they can (run_rows(batch=True))
+        futures = [client.submit(run_shard, campaign, j, True, pure=False, key=f"shard-{j}") for j in shards]
         for fut in as_completed(futures):
             j, rows = fut.result()
             progress(len(rows))
