@@ -182,6 +182,65 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
     w.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
 
+    f = sub.add_parser("fit", help="fit a model's parameters to measured open-loop experiments")
+    f.add_argument(
+        "--inputs",
+        action="append",
+        default=[],
+        metavar="U.csv",
+        help="an experiment's voltages (t,u_main,u_tail); repeat per experiment",
+    )
+    f.add_argument(
+        "--measured",
+        action="append",
+        default=[],
+        metavar="Y.csv",
+        help="its measured angles (t,yaw,pitch), in the same order",
+    )
+    f.add_argument("--model", default="standard", choices=MODEL_NAMES, help="the model fitted (default: standard)")
+    f.add_argument(
+        "--plant", default="analytic", choices=("analytic", "mujoco"), help="analytic (scipy) or mujoco (mujoco.sysid)"
+    )
+    f.add_argument("--params", required=True, metavar="P1,P2,...", help="the parameters fitted, by their names")
+    f.add_argument(
+        "--bounds",
+        metavar="FILE.toml",
+        help="NAME = [low, high] per parameter (default: a fifth to five times the start)",
+    )
+    f.add_argument("--validate", nargs=2, metavar=("U.csv", "Y.csv"), help="an experiment judged, not fitted")
+    f.add_argument(
+        "--scenario", default="paper-rotor", metavar="NAME|FILE.toml", help="the base scenario (default: paper-rotor)"
+    )
+    f.add_argument("--max-iterations", type=int, default=50, metavar="N", help="solver iterations (default 50)")
+    f.add_argument("--out", required=True, metavar="FITTED.toml", help="the fitted scenario")
+    f.add_argument("--report", metavar="FIT.md", help="the fit's report (its figure beside it, .png)")
+
+    e = sub.add_parser("excite", help="write an excitation for identification (the voltages to run on the machine)")
+    e.add_argument("--out", required=True, metavar="U.csv", help="the inputs file (t,u_main,u_tail)")
+    e.add_argument("--duration", type=float, required=True, metavar="S", help="its length [s]")
+    e.add_argument("--model", default="standard", choices=MODEL_NAMES, help="the model it is checked on")
+    e.add_argument(
+        "--scenario", default="paper-rotor", metavar="NAME|FILE.toml", help="the base scenario (default: paper-rotor)"
+    )
+    e.add_argument("--kind", default="prbs", help="prbs (default) or multisine")
+    e.add_argument(
+        "--hold",
+        type=float,
+        default=0.5,
+        metavar="S",
+        help="PRBS clock / multisine band edge 1/(2 hold) (default 0.5 s)",
+    )
+    e.add_argument(
+        "--amplitude", type=float, default=0.5, metavar="FRACTION", help="of the voltage limit, at most (default 0.5)"
+    )
+    e.add_argument("--seed", type=int, default=0, help="the random stream (default 0)")
+    e.add_argument(
+        "--pitch-range", type=float, default=1.0, metavar="RAD", help="largest pitch excursion allowed (default 1.0)"
+    )
+    e.add_argument(
+        "--yaw-range", type=float, default=2.0, metavar="RAD", help="largest yaw excursion allowed (default 2.0)"
+    )
+
     sc = sub.add_parser("scenarios", help="list the built-in scenarios, or print one as TOML")
     sc.add_argument("--show", metavar="NAME|FILE.toml", help="print this scenario, fully resolved, as TOML")
     return p
@@ -432,6 +491,82 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_fit(args) -> int:
+    from .fit import fit
+    from .fit.report import figure, fitted_scenario_toml, markdown
+    from .fit.solve import correlated_pairs
+
+    if len(args.inputs) != len(args.measured):
+        raise InputError(
+            "--measured", f"give one per --inputs: {len(args.inputs)} inputs, {len(args.measured)} measured"
+        )
+    pairs = list(zip(args.inputs, args.measured))
+    files = [("--inputs", u) for u in args.inputs] + [("--measured", y) for y in args.measured]
+    if args.validate:
+        files += [("--validate", v) for v in args.validate]
+    names = [("out", "--out"), ("report", "--report")]
+    outs = _outputs(args, tuple(names), files)
+    if "report" in outs:
+        outs["figure"] = Output(str(Path(args.report).with_suffix(".png")), "--report (its figure)")
+        check_distinct(list(outs.values()), files)
+    result = fit(
+        pairs,
+        model=args.model,
+        plant=args.plant,
+        params=args.params,
+        bounds=args.bounds,
+        validate=tuple(args.validate) if args.validate else None,
+        scenario=args.scenario,
+        max_iterations=args.max_iterations,
+    )
+    p, f = result.problem, result.fit
+    toml = fitted_scenario_toml(p, f, args.plant)
+    if "report" in outs:  # everything made first, then written: no half of a fit's files
+        held = [result.validation["experiment"]] if result.validation else []
+        png = figure(p, f, p.experiments + held)
+        text = markdown(p, f, result.before, result.after, result.validation, Path(outs["figure"].path).name)
+        outs["figure"].write(lambda fh: fh.write(png), binary=True)
+        outs["report"].write_text(text)
+    outs["out"].write_text(toml)
+    for n, x0, x, h in zip(p.names, p.start, f.x, f.interval):
+        print(f"{n:>12} {x0:12.6g} -> {x:12.6g}  +- {h:.3g} (95 %)")
+    for b, a in zip(result.before, result.after):
+        print(
+            f"{b['experiment']}: rms yaw {b['yaw']:.3g} -> {a['yaw']:.3g} rad, "
+            f"pitch {b['pitch']:.3g} -> {a['pitch']:.3g} rad"
+        )
+    for a, b, r in correlated_pairs(p.names, f.correlation):
+        print(
+            f"{PROG}: warning: {a} and {b} are correlated (r = {r:+.3f}): the data cannot tell them apart",
+            file=sys.stderr,
+        )
+    return 0
+
+
+def cmd_excite(args) -> int:
+    from .fit.excite import design, to_csv
+
+    outs = _outputs(args, (("out", "--out"),), [])
+    scenario = load(args.scenario, [{"plant": {"model": args.model, "kind": "analytic"}}])
+    seq = design(
+        scenario,
+        args.duration,
+        kind=args.kind,
+        hold=args.hold,
+        amplitude=args.amplitude,
+        seed=args.seed,
+        pitch_range=args.pitch_range,
+        yaw_range=args.yaw_range,
+    )
+    outs["out"].write_text(to_csv(seq))
+    print(
+        f"{args.out}: {len(seq.t)} rows over {args.duration:g} s, "
+        f"u_main {min(seq.u_main):.3g}..{max(seq.u_main):.3g} V, "
+        f"u_tail {min(seq.u_tail):.3g}..{max(seq.u_tail):.3g} V"
+    )
+    return 0
+
+
 def cmd_scenarios(args) -> int:
     if args.show:
         print(to_toml(load(args.show, option="--show")))
@@ -485,6 +620,10 @@ def main(argv: list[str] | None = None) -> int:
                 return cmd_models(args)
             if args.command == "sweep":
                 return cmd_sweep(args)
+            if args.command == "fit":
+                return cmd_fit(args)
+            if args.command == "excite":
+                return cmd_excite(args)
             return cmd_scenarios(args)
         except InputError as exc:
             print(f"{PROG}: error: {exc}", file=sys.stderr)
