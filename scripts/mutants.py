@@ -582,6 +582,27 @@ MUTANTS = [
         "test_campaign",
     ),
     (
+        M + "fit/problem.py",
+        '                "yaw": float(exp.yaw[0]),\n',
+        '                "yaw": 0.0,\n',
+        "fit: an experiment not started at its first measured yaw",
+        "test_fit",
+    ),
+    (
+        M + "fit/problem.py",
+        'return np.interp(exp.t, t, tr["yaw"]), np.interp(exp.t, t, tr["pitch"]), tr.diverged',
+        'return np.interp(exp.t, t, tr["yaw"]), np.interp(exp.t + 0.01, t, tr["pitch"]), tr.diverged',
+        "fit: the model's pitch read one sample late",
+        "test_fit",
+    ),
+    (
+        M + "fit/solve.py",
+        "    s2 = float(r @ r) / max(m - p, 1)\n",
+        "    s2 = float(r @ r) / m\n",
+        "fit: the residual variance without its lost degrees of freedom",
+        "test_fit",
+    ),
+    (
         M + "campaign/spec.py",
         "spawn_key=(case, zlib.crc32(name.encode()))",
         "spawn_key=(zlib.crc32(name.encode()),)",

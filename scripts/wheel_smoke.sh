@@ -18,12 +18,16 @@ mkdir "$work/run" && cd "$work/run"
 printf 'cases = 2\nworst = 1\n[vary]\nparams.I1 = {relative = 0.1}\n[grid]\nrun.duration = [0.5]\n' > sweep.toml
 "$work/venv/bin/smpid-mujoco" sweep sweep.toml --out sweep --quiet 2> sweep.txt
 test -s sweep/cases.parquet && test -s sweep/summary.md && test -s sweep/worst.rrd
+"$work/venv/bin/smpid-mujoco" excite --out u.csv --duration 2 > excite.txt
+# fit needs the fit extra (scipy, mujoco[sysid]); without it: one line, exit 2
+if "$work/venv/bin/smpid-mujoco" fit --inputs u.csv --measured u.csv --params I1 --out f.toml 2> fit.txt; then exit 1; fi
+grep -q "needs the fit extra" fit.txt
 "$work/venv/bin/python" -c "
 import smpid_mujoco as sm
 tr = sm.simulate(sm.load_scenario('paper', overrides={'run.duration': 0.5}))
 assert len(tr) == 500 and tr.diverged is None, tr.diverged
 "
 "$work/venv/bin/rerun" rrd verify run.rrd > /dev/null 2>&1
-test "$(ls -A)" = "$(printf 'compare.txt\nlab.txt\nmodels.txt\nrun.npz\nrun.rrd\nsimulate.txt\nsweep\nsweep.toml\nsweep.txt\ntrms_rotor.txt')"
+test "$(ls -A)" = "$(printf 'compare.txt\nexcite.txt\nfit.txt\nlab.txt\nmodels.txt\nrun.npz\nrun.rrd\nsimulate.txt\nsweep\nsweep.toml\nsweep.txt\ntrms_rotor.txt\nu.csv')"
 head -n 1 simulate.txt
 echo "wheel smoke test: passed (installed from $(basename "$work"/dist/*.whl), ran from an empty directory)"

@@ -51,6 +51,10 @@ def setup(
     Experiment objects or (inputs.csv, measured.csv) pairs; ``bounds``: {name: [low, high]} or a TOML path."""
     if plant not in PLANTS:
         raise InputError("--plant", f"must be one of {', '.join(PLANTS)}; got {plant!r}")
+    try:
+        import scipy.optimize  # noqa: F401 - the fit extra, checked before anything runs
+    except ImportError:
+        raise InputError("fit", "needs the fit extra: pip install 'smpid-mujoco[fit]'") from None
     base = load(scenario, [{"plant": {"model": model, "kind": plant}}])
     if base.plant.actuation != "rotor":
         raise InputError("--scenario", "a fit takes motor voltages: the scenario's plant.actuation must be rotor")
