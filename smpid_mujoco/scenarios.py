@@ -87,6 +87,8 @@ def read_toml(text_or_bytes: str | bytes, what: str, option: str = "--scenario")
 
 def _changes(spec: str, option: str) -> tuple[dict, str]:
     """The changes a spec names and the scenario's default name (``option`` names the spec in errors)."""
+    if isinstance(spec, Scenario):  # a scenario already built (a campaign over it, from Python)
+        return to_dict(spec), spec.name
     files = scenario_files()
     if spec in BUILTINS:
         return copy.deepcopy(BUILTINS[spec]), spec

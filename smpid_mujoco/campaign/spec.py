@@ -94,7 +94,7 @@ class Success:
 
 @dataclass(frozen=True)
 class Campaign:
-    base: str
+    base: str | Scenario  # a built-in, a file, or (from Python) a Scenario
     cases: int
     seed: int
     vary: dict[str, Distribution] = field(default_factory=dict)
@@ -282,9 +282,9 @@ def from_dict(data: dict, *, where: Path | None = None) -> Campaign:
     if unknown:
         raise InputError(unknown[0], f"unknown campaign key; allowed: {', '.join(KEYS)}")
     base = data.get("base", "paper")
-    if not isinstance(base, str) or not base:
+    if not isinstance(base, Scenario) and (not isinstance(base, str) or not base):
         raise InputError("base", f"must be a scenario name or file, got {base!r}")
-    if base not in builtin_names() and where is not None and not Path(base).is_absolute():
+    if isinstance(base, str) and base not in builtin_names() and where is not None and not Path(base).is_absolute():
         base = str(where / base)
     cases = _integer(data, "cases", None, 1, MAX_CASES)
     seed = _integer(data, "seed", 0, 0, 2**63 - 1)

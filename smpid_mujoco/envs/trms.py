@@ -1,0 +1,281 @@
+"""The TRMS as a Gymnasium environment: the loop of smpid_mujoco.loop, with the controller replaced by
+the agent's action.
+
+One step is one control period of the scenario and does what the loop does between two samples: the
+action (both motors' voltages, yaw's first, as fractions of the model's limits) passes the scenario's
+delay, the disturbance of that sample pushes the plant, the plant steps; then the new state is checked
+against the run's bounds and measured by the scenario's sensors. So an episode driven by the project's
+own controller (:func:`policy`) is the ``simulate`` run of its scenario, and an episode of constant
+actions is ``simulate --inputs`` of those voltages (tests/test_envs.py).
+
+Observation (``Box`` of float64, unbounded; :data:`OBSERVATION`): yaw, pitch [rad], their rates [rad/s]
+as the controller would see them (exact, or the scenario's sensors' measurement and rate estimate), the
+references, their rates and accelerations, then the plant's internal states where the model has them
+(rotor speeds or their normalised values, the cross-reaction; true values: MuJoCo's ``act`` or the
+analytic state). Action: ``Box(-1, 1, (2,))`` = (u_tail / tail limit, u_main / main limit), clipped.
+Reward per step: ``-(w_yaw e_yaw^2 + w_pitch e_pitch^2 + w_effort |a|^2)`` with e the true tracking
+error after the step [rad] (weights ``reward_weights``, default 1, 1, 0.01). ``terminated``: the state
+left the run's bounds or the plant failed (``info["diverged"]`` says how, the loop's record);
+``truncated``: the scenario's run length is reached (``max_episode_steps`` may cut it shorter).
+``info``: the true state, the disturbance moments of the step, the time and the applied voltages.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from ..config import override
+from ..errors import InputError
+from ..inputs import InputSequence
+from ..loop import _conditions, _failure, _left_bounds, make_plant, simulate
+from ..plants.base import PlantFailure
+from ..reference import AxisReference
+from ..scenarios import load
+from ..schema import PLANTS, Scenario
+
+OBSERVATION = ("yaw", "pitch", "yaw_rate", "pitch_rate", "yaw_ref", "pitch_ref", "yaw_ref_rate",
+               "pitch_ref_rate", "yaw_ref_acc", "pitch_ref_acc")  # fmt: skip
+REWARD_WEIGHTS = {"yaw": 1.0, "pitch": 1.0, "effort": 0.01}
+
+
+def scenario_for(scenario: str | Scenario, plant: str | None, model: str | None, actuation: str | None) -> Scenario:
+    """The environment's scenario: a built-in name, a TOML file or a Scenario, with the plant, model and
+    actuation asked for (None: the scenario's own)."""
+    if plant is not None and plant not in PLANTS:
+        raise InputError("plant", f"must be one of {', '.join(PLANTS)}; got {plant!r}")
+    changes = {k: v for k, v in (("kind", plant), ("model", model), ("actuation", actuation)) if v is not None}
+    if isinstance(scenario, Scenario):
+        s = override(scenario, {"plant": changes}) if changes else scenario
+    elif isinstance(scenario, str):
+        s = load(scenario, [{"plant": changes}] if changes else [])
+    else:
+        raise InputError(
+            "scenario", f"must be a scenario name, a TOML file or a Scenario; got {type(scenario).__name__}"
+        )
+    if s.plant.actuation != "rotor":
+        raise InputError(
+            "actuation", "the environment's actions are motor voltages as fractions of their limits: use 'rotor'"
+        )
+    if s.plant.kind == "second-order":
+        raise InputError("plant", "the second-order plant has no motors; allowed: mujoco, rigid, analytic")
+    return s
+
+
+def voltage_limits(s: Scenario) -> tuple[float, float]:
+    from ..trms import MODELS
+
+    return MODELS[s.plant.model].voltage_limits(s.params)
+
+
+class TRMSEnv(gym.Env):
+    """The TRMS of a scenario (module docstring). ``randomize``: a campaign (file, parsed TOML or
+    Campaign) whose ``[vary]`` is drawn at every reset from the environment's seed."""
+
+    metadata = {"render_modes": ["rgb_array", "rerun"], "render_fps": 50}
+
+    def __init__(self, scenario: str | Scenario = "paper-rotor", plant: str | None = "mujoco", model: str | None = None,
+                 actuation: str | None = "rotor", randomize: Any = None, reward_weights: dict | None = None,
+                 render_mode: str | None = None, recording: str = "trms-episode-{episode}.rrd",
+                 width: int = 640, height: int = 480):  # fmt: skip
+        self.scenario = scenario_for(scenario, plant, model, actuation)
+        self._campaign = _campaign(randomize, self.scenario) if randomize is not None else None
+        weights = dict(REWARD_WEIGHTS)
+        for k, v in (reward_weights or {}).items():
+            if k not in weights:
+                raise InputError("reward_weights", f"unknown weight {k!r}; allowed: {', '.join(weights)}")
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+                raise InputError(f"reward_weights.{k}", f"must be a finite number >= 0; got {v!r}")
+            weights[k] = float(v)
+        self.reward_weights = weights
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InputError("render_mode", f"must be one of {', '.join(self.metadata['render_modes'])} or None")
+        self.render_mode = render_mode
+        self.recording = recording
+        self._renderer = _renderer(self.scenario, width, height) if render_mode == "rgb_array" else None
+        internal = make_plant(self.scenario).internal_names
+        self.observation_names = OBSERVATION + tuple(internal)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (len(self.observation_names),), np.float64)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float64)
+        self._episode = -1
+        self._run: Scenario | None = None
+
+    # ---- the loop, one sample at a time ----
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._flush_recording()
+        s = self.scenario
+        drawn: dict = {}
+        if self._campaign is not None:
+            case = int(self.np_random.integers(0, self._campaign.cases))
+            s, drawn = self._campaign.scenario(case, 0)
+        self._run = s
+        self._episode += 1
+        self._plant = plant = make_plant(s)
+        plant.reset(s.initial)
+        self._tail_limit, self._main_limit = voltage_limits(s)
+        yaw0, pitch0, _, _ = plant.observe()
+        dt = s.run.control_period
+        self._refs = (
+            AxisReference(s.reference.yaw, yaw0, dt, "yaw"),
+            AxisReference(s.reference.pitch, pitch0, dt, "pitch"),
+        )
+        self._sensors, self._delay, self._disturbance = _conditions(s, yaw0, pitch0, True)
+        self._n = 0
+        self._applied: list[tuple[float, float]] = []
+        obs, state = self._observation()
+        return obs, {"state": state, "t": 0.0, "drawn": drawn, "scenario": s}
+
+    def _observation(self):
+        yaw, pitch, yaw_rate, pitch_rate = state = self._plant.observe()
+        seen = state
+        if self._sensors is not None:
+            seen = self._sensors.measure(self._n, yaw, pitch, yaw_rate, pitch_rate)
+        t = self._n * self._run.run.control_period
+        ry, ry_d, ry_dd = self._refs[0](t)
+        rp, rp_d, rp_dd = self._refs[1](t)
+        obs = np.array([*seen, ry, rp, ry_d, rp_d, ry_dd, rp_dd, *self._plant.internal()], dtype=np.float64)
+        return obs, dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), state))
+
+    def step(self, action):
+        if self._run is None:
+            raise RuntimeError("call reset() before step()")
+        s = self._run
+        run, dt, n = s.run, s.run.control_period, self._n
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+        u_tail, u_main = float(a[0]) * self._tail_limit, float(a[1]) * self._main_limit
+        if self._delay is not None:
+            u_tail, u_main = self._delay(u_tail, u_main)
+        moments = (0.0, 0.0)
+        if self._disturbance is not None:
+            moments = self._disturbance(n)
+            self._plant.disturb(*moments)
+        t = n * dt
+        diverged = None
+        try:
+            self._plant.step(u_tail, u_main, dt)
+        except (PlantFailure, ArithmeticError, ValueError) as exc:  # as the loop: this step never happened
+            diverged = _failure(t, n, f"the plant failed at t = {t:.6g} s: {exc}")
+        if diverged is None:
+            self._applied.append((u_tail, u_main))
+            self._n = n = n + 1
+            t = n * dt
+        yaw, pitch, yaw_rate, pitch_rate = self._plant.observe()
+        if diverged is None and not (
+            abs(yaw) <= run.max_abs_angle and abs(pitch) <= run.max_abs_angle
+            and abs(yaw_rate) <= run.max_abs_rate and abs(pitch_rate) <= run.max_abs_rate
+        ):  # fmt: skip
+            diverged = _left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
+        obs, state = self._observation()
+        w = self.reward_weights
+        ey, ep = obs[4] - yaw, obs[5] - pitch
+        reward = -(w["yaw"] * ey * ey + w["pitch"] * ep * ep + w["effort"] * float(a @ a))
+        if not math.isfinite(reward):
+            reward = -1e6  # a state that left every bound: as bad as it gets, and still a number
+        terminated = diverged is not None
+        truncated = not terminated and n >= run.n_steps
+        info = {"state": state, "disturbance": moments, "t": t, "applied": (u_tail, u_main), "diverged": diverged}
+        if self.render_mode == "rerun" and (terminated or truncated):
+            self._flush_recording()
+        return obs, float(reward), terminated, truncated, info
+
+    # ---- rendering ----
+    def render(self):
+        if self.render_mode == "rgb_array":
+            yaw, pitch, _, _ = self._plant.observe()
+            return self._renderer(yaw, pitch)
+        if self.render_mode == "rerun":
+            self._flush_recording()
+        return None
+
+    def _flush_recording(self) -> None:
+        """The episode so far as a recording with the project's layout: its applied voltages replayed
+        through ``simulate`` (the same run: tests), written to ``recording``."""
+        if self.render_mode != "rerun" or self._run is None or not self._applied:
+            return
+        from ..recording import RerunRecorder
+
+        s, dt = self._run, self._run.run.control_period
+        u = np.array(self._applied)
+        seq = InputSequence(tuple((np.arange(len(u)) * dt).tolist()), tuple(u[:, 0].tolist()),
+                            tuple(u[:, 1].tolist()), source=f"episode {self._episode}")  # fmt: skip
+        replay = override(s, {"run": {"duration": len(u) * dt}})
+        path = os.fspath(self.recording).format(episode=f"{self._episode:03d}")
+        simulate(replay, inputs=seq, recorder=RerunRecorder(rrd=path))
+        self._applied = []
+
+    def close(self):
+        self._flush_recording()
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def _campaign(randomize, scenario: Scenario):
+    """The episodes' draws: a campaign's [vary] (and [set]) over the environment's scenario."""
+    from ..campaign.spec import Campaign, from_dict
+
+    if isinstance(randomize, str | os.PathLike):
+        from ..campaign import load_campaign
+
+        randomize = load_campaign(randomize)
+    if isinstance(randomize, Campaign):
+        data = {"vary": {n: d.text() for n, d in randomize.vary.items()}, "set": dict(randomize.fixed)}
+        data["set"] = _nested(data["set"])
+        data["vary"] = _nested(data["vary"])
+    elif isinstance(randomize, dict):
+        data = randomize
+    else:
+        raise InputError("randomize", f"must be a campaign file, a dict or a Campaign; got {type(randomize).__name__}")
+    if not data.get("vary"):
+        raise InputError("randomize", "needs a [vary] table: the fields drawn at every reset")
+    unknown = set(data) - {"vary", "set"}
+    if unknown:
+        raise InputError("randomize", f"takes [vary] and [set] only; got {', '.join(sorted(unknown))}")
+    from ..campaign.spec import MAX_CASES
+
+    return from_dict({"base": scenario, "cases": MAX_CASES, "seed": 0, **data})
+
+
+def _nested(flat: dict) -> dict:
+    from ..campaign.spec import _nested as nested
+
+    return nested(flat)
+
+
+def _renderer(scenario: Scenario, width: int, height: int):
+    """A headless camera on the machine (mujoco.Renderer), or a clear InputError saying what is missing."""
+    import mujoco
+
+    from ..recording import drawing_model
+
+    try:
+        model = drawing_model(scenario.params)
+        renderer = mujoco.Renderer(model, height=height, width=width)
+    except Exception as exc:  # noqa: BLE001 - no OpenGL context can be made: say which and why
+        backend = os.environ.get("MUJOCO_GL", "(unset: glfw, which needs a display)")
+        raise InputError(
+            "render_mode",
+            f"'rgb_array' needs an OpenGL context and none could be made (MUJOCO_GL={backend}: {exc}); headless, "
+            "install EGL (libegl1 and a GPU driver) and set MUJOCO_GL=egl, or OSMesa (libosmesa6) and set "
+            "MUJOCO_GL=osmesa — or use render_mode='rerun'",
+        ) from None
+    data = mujoco.MjData(model)
+    yaw_adr = model.joint("yaw").qposadr[0]
+    pitch_adr = model.joint("pitch").qposadr[0]
+
+    class _Camera:
+        def __call__(self, yaw: float, pitch: float) -> np.ndarray:
+            data.qpos[yaw_adr], data.qpos[pitch_adr] = yaw, pitch
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data)
+            return renderer.render().copy()
+
+        def close(self):
+            renderer.close()
+
+    return _Camera()

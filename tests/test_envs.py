@@ -1,0 +1,182 @@
+"""The Gymnasium environment (smpid_mujoco.envs): Gymnasium's own checker on every plant, an episode of
+constant actions equal to ``simulate --inputs`` of the same voltages, the paper's law as a policy equal to
+``simulate`` (also under the lab's sensors, delay and a disturbance), reset(seed) drawing a campaign's
+[vary] reproducibly, vector lanes equal to single episodes, rendering, and bad arguments refused."""
+
+import os
+import subprocess
+import sys
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import smpid_mujoco.envs as envs
+from smpid_mujoco.config import override
+from smpid_mujoco.errors import InputError
+from smpid_mujoco.inputs import InputSequence
+from smpid_mujoco.loop import simulate
+
+SHORT = {"run": {"duration": 0.3}}
+
+
+def short(plant: str, **kw):
+    env = envs.TRMSEnv(plant=plant, **kw)
+    env.scenario = override(env.scenario, SHORT)
+    return env
+
+
+@pytest.mark.parametrize("plant", ["mujoco", "analytic", "rigid"])
+def test_gymnasium_s_checker_passes(plant):
+    env = gymnasium.make(envs.ENV_ID, plant=plant, max_episode_steps=200)
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=1)
+    assert env.observation_space.contains(obs) and obs.shape == (len(env.unwrapped.observation_names),)
+
+
+@pytest.mark.parametrize("plant, model", [("mujoco", None), ("analytic", None), ("analytic", "rotondo2013")])
+def test_a_constant_action_episode_is_simulate_of_those_voltages(plant, model):
+    env = short(plant, model=model)  # (rotondo2013's motors have limits of their own)
+    obs, _ = env.reset(seed=0)
+    action = np.array([0.3, 0.6])
+    yaw, pitch = [obs[0]], [obs[1]]
+    for _ in range(300):
+        obs, _, terminated, truncated, info = env.step(action)
+        yaw.append(obs[0])
+        pitch.append(obs[1])
+    assert truncated and not terminated
+    u_tail, u_main = info["applied"]
+    tail_limit, main_limit = envs.voltage_limits(env.scenario)
+    assert (u_tail, u_main) == (0.3 * tail_limit, 0.6 * main_limit)
+    seq = InputSequence((0.0,), (u_tail,), (u_main,), source="constant")
+    tr = simulate(override(env.scenario, {"run": {"duration": 0.301}}), inputs=seq)
+    np.testing.assert_allclose(yaw, tr["yaw"][:301], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pitch, tr["pitch"][:301], rtol=0, atol=1e-12)
+    assert np.ptp(pitch) > 1e-4  # the action moved the beam
+
+
+@pytest.mark.parametrize(
+    "plant, conditions",
+    [("mujoco", {}), ("analytic", {}),
+     ("analytic", {"sensors": {"encoder_counts_yaw": 4096, "encoder_counts_pitch": 4096, "noise_yaw": 0.001,
+                               "noise_pitch": 0.001, "rate": "filtered", "delay": 1},
+                   "disturbance": {"yaw": {"step_time": 0.1, "step_value": 0.002},
+                                   "pitch": {"noise_std": 0.001}}})],
+)  # fmt: skip
+def test_the_papers_law_as_a_policy_is_simulate(plant, conditions):
+    env = short(plant)
+    env.scenario = override(env.scenario, conditions)
+    pol = envs.policy("smpid", env.scenario)
+    obs, _ = env.reset(seed=0)
+    yaw, pitch, u, total = [obs[0]], [obs[1]], [], 0.0
+    while True:
+        action = pol(obs)
+        obs, reward, terminated, truncated, info = env.step(action)
+        yaw.append(obs[0])
+        pitch.append(obs[1])
+        u.append(info["applied"])
+        total += reward
+        if terminated or truncated:
+            break
+    tr = simulate(env.scenario)
+    # the return from simulate's own record (a run one sample longer, to hold the state after the last
+    # step): the true errors after each step and the controller's commands as fractions of the limits
+    longer = simulate(override(env.scenario, {"run": {"duration": 0.301}}))
+    tail_limit, main_limit = envs.voltage_limits(env.scenario)
+    m = len(u)
+    e_yaw = longer["yaw_ref"][1 : m + 1] - longer["yaw"][1 : m + 1]
+    e_pitch = longer["pitch_ref"][1 : m + 1] - longer["pitch"][1 : m + 1]
+    cmd = ("u_tail_cmd", "u_main_cmd") if "sensors" in conditions else ("u_tail", "u_main")
+    a2 = (longer[cmd[0]][:m] / tail_limit) ** 2 + (longer[cmd[1]][:m] / main_limit) ** 2
+    expected = -np.sum(e_yaw**2 + e_pitch**2 + 0.01 * a2)
+    assert abs(total - expected) < 1e-6 * max(1.0, abs(expected)), (total, expected)
+    n = len(tr)
+    # the env observes what the controller sees; simulate records the true state and what it saw
+    seen = ("yaw_meas", "pitch_meas") if "sensors" in conditions else ("yaw", "pitch")
+    np.testing.assert_allclose(yaw[:n], tr[seen[0]], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pitch[:n], tr[seen[1]], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array(u)[:n, 0], tr["u_tail"], rtol=0, atol=1e-12)
+
+
+def test_reset_seed_draws_the_campaign_reproducibly():
+    vary = {"vary": {"params": {"I1": {"relative": 0.2}}, "initial": {"pitch": {"uniform": [-0.1, 0.1]}}}}
+    a, b = (short("analytic", randomize=vary) for _ in range(2))
+    oa, ia = a.reset(seed=7)
+    ob, ib = b.reset(seed=7)
+    assert ia["drawn"] == ib["drawn"] and np.array_equal(oa, ob)
+    assert ia["scenario"].params.I1 == ia["drawn"]["params.I1"] != a.scenario.params.I1
+    assert ia["scenario"].initial.pitch == ia["drawn"]["initial.pitch"] == oa[1]
+    _, ic = a.reset(seed=8)
+    assert ic["drawn"] != ia["drawn"]
+    _, again = a.reset(seed=7)
+    assert again["drawn"] == ia["drawn"]
+
+
+def test_vector_lanes_are_single_episodes():
+    vec = gymnasium.make_vec(envs.ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", plant="analytic")
+    obs, _ = vec.reset(seed=[3, 4])
+    singles = [envs.TRMSEnv(plant="analytic") for _ in range(2)]
+    for i, (e, seed) in enumerate(zip(singles, (3, 4))):
+        np.testing.assert_array_equal(obs[i], e.reset(seed=seed)[0])
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        actions = rng.uniform(-1, 1, (2, 2))
+        obs, rewards, _, _, _ = vec.step(actions)
+        for i, e in enumerate(singles):
+            o, r, *_ = e.step(actions[i])
+            np.testing.assert_array_equal(obs[i], o)
+            assert rewards[i] == r
+    vec.close()
+
+
+def test_rendering_makes_frames_or_says_what_is_missing(tmp_path):
+    try:
+        env = envs.TRMSEnv(plant="analytic", render_mode="rgb_array", width=64, height=48)
+    except InputError as exc:  # no OpenGL context on this machine: the error names what would give one
+        assert "MUJOCO_GL" in str(exc) and "egl" in str(exc) and "osmesa" in str(exc)
+    else:
+        env.reset(seed=0)
+        frame = env.render()
+        assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8 and frame.std() > 0
+        env.close()
+    env = short("analytic", render_mode="rerun", recording=str(tmp_path / "ep-{episode}.rrd"))
+    env.reset(seed=0)
+    for _ in range(300):
+        env.step(np.array([0.1, 0.5]))
+    assert (tmp_path / "ep-000.rrd").stat().st_size > 1000  # written when the episode ended
+
+
+def test_a_frame_headless_through_egl():
+    """MUJOCO_GL=egl (read when MuJoCo makes its first context: a fresh process): a frame of the machine,
+    or the environment's error naming what is missing."""
+    code = (
+        "import numpy as np, smpid_mujoco.envs as e\n"
+        "from smpid_mujoco.errors import InputError\n"
+        "try:\n"
+        "    env = e.TRMSEnv(plant='analytic', render_mode='rgb_array', width=80, height=60)\n"
+        "except InputError as exc:\n"
+        "    print('missing', exc)\n"
+        "else:\n"
+        "    env.reset(seed=0)\n"
+        "    f = env.render()\n"
+        "    print('frame', f.shape, f.dtype, float(f.std()) > 1.0)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "MUJOCO_GL": "egl"},
+                         capture_output=True, text=True, check=True).stdout  # fmt: skip
+    assert out.startswith("frame (60, 80, 3) uint8 True") or ("missing" in out and "MUJOCO_GL=egl" in out), out
+
+
+@pytest.mark.parametrize(
+    "kwargs, says",
+    [({"plant": "nope"}, "plant"), ({"actuation": "torque"}, "rotor"), ({"plant": "second-order"}, "second-order"),
+     ({"reward_weights": {"speed": 1.0}}, "unknown weight"), ({"reward_weights": {"yaw": -1}}, ">= 0"),
+     ({"render_mode": "human"}, "render_mode"), ({"randomize": {"grid": {}}}, "[vary]"),
+     ({"scenario": "no-such"}, "unknown scenario")],
+)  # fmt: skip
+def test_bad_arguments_are_a_clear_error(kwargs, says):
+    with pytest.raises(InputError, match=None) as exc:
+        envs.TRMSEnv(**kwargs)
+    assert says in str(exc.value)
+    with pytest.raises(InputError):
+        envs.policy("nope")
