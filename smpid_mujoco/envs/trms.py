@@ -249,6 +249,12 @@ def _nested(flat: dict) -> dict:
 
 def _renderer(scenario: Scenario, width: int, height: int):
     """A headless camera on the machine (mujoco.Renderer), or a clear InputError saying what is missing."""
+    import sys
+
+    from ..sinks import display_available
+
+    if "MUJOCO_GL" not in os.environ and not display_available() and "mujoco.gl_context" not in sys.modules:
+        os.environ["MUJOCO_GL"] = "egl"  # headless first: no display, so not GLFW (read at MuJoCo's first context)
     import mujoco
 
     from ..recording import drawing_model
@@ -257,7 +263,7 @@ def _renderer(scenario: Scenario, width: int, height: int):
         model = drawing_model(scenario.params)
         renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # noqa: BLE001 - no OpenGL context can be made: say which and why
-        backend = os.environ.get("MUJOCO_GL", "(unset: glfw, which needs a display)")
+        backend = os.environ.get("MUJOCO_GL", "(unset: glfw, which needs a display)")  # as MuJoCo read it
         raise InputError(
             "render_mode",
             f"'rgb_array' needs an OpenGL context and none could be made (MUJOCO_GL={backend}: {exc}); headless, "
