@@ -576,7 +576,7 @@ MUTANTS = [
     ),
     (
         M + "campaign/spec.py",
-        "data = merge(point_data, _nested(fixed), Scenario)",
+        "data = merge(point_data, nested(fixed), Scenario)",
         "data = merge(point_data, {}, Scenario)",
         "campaign: a case's draws not laid over its grid point's scenario",
         "test_campaign",

@@ -233,6 +233,18 @@ def _law_table(controllers: list[SlidingModePID]) -> np.ndarray:
     return np.array([row(c) for c in controllers], dtype=float)
 
 
+def _lanes_of(scenarios: list[Scenario], can_take, name: str) -> tuple[tuple, list, list]:
+    """The batch's shape, and each lane's plant (reset to its initial state) and ClosedLoop; scenarios a
+    batch cannot take, or of different shapes, are a ValueError."""
+    first = shape(scenarios[0])
+    if any(not can_take(s) or shape(s) != first for s in scenarios):
+        raise ValueError(f"{name} takes scenarios it can run as lanes, all of one shape (see batchable, shape)")
+    plants = [make_plant(s) for s in scenarios]
+    for s, plant in zip(scenarios, plants):
+        plant.reset(s.initial)
+    return first, plants, [ClosedLoop(s, plant) for s, plant in zip(scenarios, plants)]
+
+
 def _use_numba(kernel: str) -> bool:
     if kernel not in ("auto", "numba", "numpy"):
         raise ValueError(f"kernel must be auto, numba or numpy, not {kernel!r}")
@@ -249,16 +261,10 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     if not scenarios:
         return []
     use_numba = _use_numba(kernel)
-    first = shape(scenarios[0])
-    if any(not batchable(s) or shape(s) != first for s in scenarios):
-        raise ValueError("run_batch takes batchable scenarios of one shape (see batchable, shape)")
+    first, plants, policies = _lanes_of(scenarios, batchable, "run_batch")
     n_steps, dt, h, actuation, friction, vs = first
     rotor = actuation == "rotor"
     n = len(scenarios)
-    plants = [make_plant(s) for s in scenarios]
-    for s, plant in zip(scenarios, plants):
-        plant.reset(s.initial)
-    policies = [ClosedLoop(s, plant) for s, plant in zip(scenarios, plants)]
     law = {"yaw": _Lanes([p.yaw for p in policies]), "pitch": _Lanes([p.pitch for p in policies])}
     par = {k: np.array([getattr(s.params, k) for s in scenarios], dtype=float) for k in _PARAMS}
     x = [np.array([plant.state[i] for plant in plants], dtype=float) for i in range(7)]  # psi .. MR
@@ -501,15 +507,9 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     if not scenarios:
         return []
     use_numba = _use_numba(kernel)
-    first = shape(scenarios[0])
-    if any(not mujoco_batchable(s) or shape(s) != first for s in scenarios):
-        raise ValueError("run_mujoco_batch takes MuJoCo-batchable scenarios of one shape")
+    first, plants, policies = _lanes_of(scenarios, mujoco_batchable, "run_mujoco_batch")
     n_steps, dt, _, _, _, _ = first
     n = len(scenarios)
-    plants = [make_plant(s) for s in scenarios]
-    for s, plant in zip(scenarios, plants):
-        plant.reset(s.initial)
-    policies = [ClosedLoop(s, plant) for s, plant in zip(scenarios, plants)]
     ly, lp = _Lanes([p.yaw for p in policies]), _Lanes([p.pitch for p in policies])
     p0 = plants[0]
     qy, qp, vy, vp = p0._qyaw, p0._qpitch, p0._vyaw, p0._vpitch

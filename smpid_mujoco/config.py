@@ -291,6 +291,18 @@ def parse_assignment(text: str) -> dict:
     return out
 
 
+def nested(flat: dict[str, Any]) -> dict:
+    """``{"a.b": x, "a.c": y}`` -> ``{"a": {"b": x, "c": y}}``: dotted field names as a scenario's tables."""
+    out: dict = {}
+    for key, value in flat.items():
+        node = out
+        *head, last = key.split(".")
+        for part in head:
+            node = node.setdefault(part, {})
+        node[last] = value
+    return out
+
+
 def deep_update(target: dict, changes: dict) -> dict:
     """Merge nested dicts in place (later --set options win)."""
     for k, v in changes.items():

@@ -18,6 +18,7 @@ from conftest import INTERRUPTIBLE, free_port, one_line_error, run_cli, wait_for
 from smpid_mujoco.campaign import load_campaign, sweep
 from smpid_mujoco.campaign.report import quantile_with_interval, wilson
 from smpid_mujoco.campaign.spec import from_dict
+from smpid_mujoco.config import nested
 from smpid_mujoco.loop import simulate
 from smpid_mujoco.scenarios import load
 from smpid_mujoco.summary import summary
@@ -111,17 +112,6 @@ def test_a_row_is_the_serial_run_of_its_scenario_and_draws_are_common_to_the_gri
         assert r["params.I1"] == base_i1 * c.draws(r["case"])["params.I1"]  # relative to the base value
     for a, b in zip(table[0::2], table[1::2]):  # the same case at both grid points: the same draws
         assert {k: a[k] for k in c.vary} == {k: b[k] for k in c.vary} and a["case"] == b["case"]
-
-
-def nested(flat):
-    out = {}
-    for key, value in flat.items():
-        *head, last = key.split(".")
-        node = out
-        for part in head:
-            node = node.setdefault(part, {})
-        node[last] = value
-    return out
 
 
 @pytest.mark.parametrize("model_drawn", [False, True])

@@ -39,6 +39,15 @@ def measured(seq, plant: str, model: str = "standard", factors=TRUTH, seed: int 
     return Experiment(seq, tr["t"][keep], yaw, pitch, name), truth
 
 
+def write_log(path, exp: Experiment) -> list[str]:
+    """The experiment's angles as a measured CSV (t,yaw,pitch); its lines."""
+    rows = ["t,yaw,pitch"] + [
+        f"{t!r},{y!r},{p!r}" for t, y, p in zip(exp.t.tolist(), exp.yaw.tolist(), exp.pitch.tolist())
+    ]
+    path.write_text("\n".join(rows) + "\n")
+    return rows
+
+
 @pytest.mark.parametrize("plant", ["analytic", "mujoco"])
 def test_synthetic_truth_is_recovered_within_the_reported_intervals(excitation, plant):
     exp, truth = measured(excitation, plant)
@@ -78,10 +87,7 @@ def test_the_intervals_are_mujoco_sysid_s():
 def test_the_cli_writes_a_loadable_fitted_scenario_and_a_report(tmp_path, excitation):
     exp, truth = measured(excitation, "analytic")
     (tmp_path / "u.csv").write_text(to_csv(excitation))
-    rows = ["t,yaw,pitch"] + [
-        f"{t!r},{y!r},{p!r}" for t, y, p in zip(exp.t.tolist(), exp.yaw.tolist(), exp.pitch.tolist())
-    ]
-    (tmp_path / "y.csv").write_text("\n".join(rows) + "\n")
+    write_log(tmp_path / "y.csv", exp)
     code, out, err = run_cli(
         "fit", "--inputs", tmp_path / "u.csv", "--measured", tmp_path / "y.csv", "--params", "I1,Mg",
         "--validate", tmp_path / "u.csv", tmp_path / "y.csv", "--out", tmp_path / "fitted.toml",
@@ -109,10 +115,7 @@ def test_the_excitation_keeps_the_beam_in_range_and_is_reproducible(tmp_path, ex
 def files(tmp_path, excitation):
     exp, _ = measured(excitation, "analytic")
     (tmp_path / "u.csv").write_text(to_csv(excitation))
-    rows = ["t,yaw,pitch"] + [
-        f"{t!r},{y!r},{p!r}" for t, y, p in zip(exp.t.tolist(), exp.yaw.tolist(), exp.pitch.tolist())
-    ]
-    (tmp_path / "y.csv").write_text("\n".join(rows) + "\n")
+    rows = write_log(tmp_path / "y.csv", exp)
     (tmp_path / "short.csv").write_text("\n".join(rows[: len(rows) // 2]) + "\n")
     (tmp_path / "bounds.toml").write_text("I1 = [0.1, 0.2]\n")
     return tmp_path

@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from .. import config
-from ..config import merge, to_dict
+from ..config import merge, nested, to_dict
 from ..errors import InputError
 from ..scenarios import builtin_names, read_toml, scenario_data
 from ..schema import Scenario
@@ -145,14 +145,14 @@ class Campaign:
         where = f"case {case}"
         point_data, reuse = self._point(point)
         if reuse is None:  # a draw picks the model, and with it the [params] table: layered from the base
-            layers = [_nested(self.fixed), _nested(self.grid_points[point]), _nested(fixed)]
+            layers = [nested(self.fixed), nested(self.grid_points[point]), nested(fixed)]
             data = scenario_data(self.base, layers, option=f"vary ({where})")
         else:
-            data = merge(point_data, _nested(fixed), Scenario)
+            data = merge(point_data, nested(fixed), Scenario)
         for n, factor in relative.items():
             relative[n] = _value_at(data, n, where) * factor
         if relative:
-            data = merge(data, _nested(relative), Scenario)
+            data = merge(data, nested(relative), Scenario)
         return config.from_dict(Scenario, data, reuse=reuse), {**fixed, **relative}
 
     def _point(self, point: int) -> tuple[dict, dict | None]:
@@ -161,7 +161,7 @@ class Campaign:
         model: merging a new model onto a built point would drop the [params] the base layers set."""
         cache = self.__dict__.setdefault("_points", {})
         if point not in cache:
-            data = scenario_data(self.base, [_nested(self.fixed), _nested(self.grid_points[point])], option="grid")
+            data = scenario_data(self.base, [nested(self.fixed), nested(self.grid_points[point])], option="grid")
             selects = any(f"{section}.{name}" in self.vary for section, name, _ in Scenario.__variants__.values())
             cache[point] = (data, None if selects else config.parts(data, config.from_dict(Scenario, data)))
         return cache[point]
@@ -182,17 +182,6 @@ class Campaign:
             "grid": {n: list(v) for n, v in self.grid.items()},
             "success": {k: v for k, v in to_dict(self.success).items() if v is not None},
         }
-
-
-def _nested(flat: dict[str, Any]) -> dict:
-    out: dict = {}
-    for key, value in flat.items():
-        node = out
-        *head, last = key.split(".")
-        for part in head:
-            node = node.setdefault(part, {})
-        node[last] = value
-    return out
 
 
 def _value_at(data: dict, path: str, where: str) -> float:

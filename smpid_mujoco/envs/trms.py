@@ -29,7 +29,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ..config import override
+from ..config import nested, override
 from ..errors import InputError
 from ..inputs import InputSequence
 from ..loop import _conditions, _failure, _left_bounds, make_plant, simulate
@@ -225,8 +225,8 @@ def _campaign(randomize, scenario: Scenario):
         randomize = load_campaign(randomize)
     if isinstance(randomize, Campaign):
         data = {"vary": {n: d.text() for n, d in randomize.vary.items()}, "set": dict(randomize.fixed)}
-        data["set"] = _nested(data["set"])
-        data["vary"] = _nested(data["vary"])
+        data["set"] = nested(data["set"])
+        data["vary"] = nested(data["vary"])
     elif isinstance(randomize, dict):
         data = randomize
     else:
@@ -239,12 +239,6 @@ def _campaign(randomize, scenario: Scenario):
     from ..campaign.spec import MAX_CASES
 
     return from_dict({"base": scenario, "cases": MAX_CASES, "seed": 0, **data})
-
-
-def _nested(flat: dict) -> dict:
-    from ..campaign.spec import _nested as nested
-
-    return nested(flat)
 
 
 def _renderer(scenario: Scenario, width: int, height: int):
