@@ -33,9 +33,14 @@ paper: $(VENV)/.installed-plots
 conditions: $(VENV)/.installed-plots
 	$(BIN)/python scripts/conditions.py --out results
 
+$(VENV)/.installed-study: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e '.[plots,batch]'
+	touch $@ $(VENV)/.installed $(VENV)/.installed-plots
+
 # The README's campaign study: the paper's law against two baselines, 3,000 runs each, into results/
-study: $(VENV)/.installed-plots
-	$(BIN)/smpid-mujoco sweep campaigns/robustness.toml --out results/robustness
+# (robustness as lanes of the compiled batch kernel: the batch extra)
+study: $(VENV)/.installed-study
+	$(BIN)/smpid-mujoco sweep campaigns/robustness.toml --out results/robustness --engine batch
 	$(BIN)/smpid-mujoco sweep campaigns/published_models.toml --out results/published_models
 	mkdir -p results/study
 	for c in robustness published_models; do cp results/$$c/summary.md results/study/$$c.md; \

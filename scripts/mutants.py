@@ -631,6 +631,35 @@ MUTANTS = [
         "test_fit",
     ),
     (
+        M + "batch_kernel.py",
+        "    return kc * T0 / Tp * tau1 + kc * (1.0 - T0 / Tp) * lag\n",
+        "    return kc * T0 / Tp * tau1 + kc * (1.0 + T0 / Tp) * lag\n",
+        "batch kernel: the cross-reaction feed-forward's lagged part with the wrong sign",
+        "test_batch",
+    ),
+    (
+        M + "batch_kernel.py",
+        "    return out0, out1, out2, r + a * d1, r + a * d2 + b * d1, r + a * d3 + b * d2 + c * d1\n",
+        "    return out0, out1, out2, r + a * d1, r + a * d2 + b * d1, r + a * d3 + b * d2\n",
+        "batch kernel: the prefilter's third state without its (wh)^2/2 coupling",
+        "test_batch",
+    ),
+    (
+        M + "batch_kernel.py",
+        "    mt = target + (mt - target) * e[4]\n",
+        "    mt = target + (mt - target) * e[7]\n",
+        "batch kernel: the main motor's model decays as the tail motor",
+        "test_batch",
+    ),
+    (
+        M + "config.py",
+        "            if not isinstance(target.get(k), dict):\n                target[k] = {}\n",
+        "            if not isinstance(target.get(k), dict):\n"
+        "                target[k] = v\n                continue\n",
+        "scenarios: an override's table linked into the merge, so later overrides write into the caller's dict",
+        "test_scenarios",
+    ),
+    (
         M + "campaign/spec.py",
         "spawn_key=(case, zlib.crc32(name.encode()))",
         "spawn_key=(zlib.crc32(name.encode()),)",

@@ -29,9 +29,9 @@ import dataclasses
 
 import numpy as np
 
-from .batch_kernel import INDICES, LANE, LAW, mujoco_controls
+from .batch_kernel import EXT, INDICES, LANE, LAW, mujoco_controls
 from .batch_kernel import kernel as compiled
-from .controller import SlidingModePID
+from .controller import PID, SlidingModePID
 from .loop import ClosedLoop, _failure, _left_bounds, make_plant, simulate
 from .plants.base import substeps
 from .reference import AxisReference
@@ -44,20 +44,56 @@ _PARAMS = ("I1", "I2", "a1", "b1", "a2", "b2", "Mg", "B1_pitch", "B2_pitch", "B1
 _PARAMS += ("k1", "T11", "T10", "k2", "T21", "T20", "kc", "T0", "Tp")
 
 
-def batchable(scenario: Scenario) -> bool:
-    """Whether this run can be a lane of a batch (module docstring)."""
+def batchable(scenario: Scenario, kernel: str = "auto") -> bool:
+    """Whether this run can be a lane of a batch (module docstring). The compiled kernel (numba, where it
+    runs: ``kernel`` "auto" or "numba") also takes the feed-forwards, motor-lag compensation and
+    prefiltered set-points; the numpy kernel does not."""
     p, c, s = scenario.plant, scenario.controller, scenario.sensors
-    if p.kind != "analytic" or p.model != "standard" or c.kind not in _LAW_KINDS:
+    extended = compiled is not None and kernel != "numpy"
+    if p.kind != "analytic" or p.model != "standard" or c.kind not in (*_LAW_KINDS, *(("pid",) if extended else ())):
         return False
-    if c.gravity_feedforward or c.cross_reaction_feedforward or c.motor_lag_compensation > 0.0:
+    if not extended and (c.gravity_feedforward or c.cross_reaction_feedforward or c.motor_lag_compensation > 0.0):
         return False
     if s.measuring or s.delay or scenario.disturbance.active:
         return False
     r = scenario.reference
-    return all(
-        AxisReference(axis_ref, 0.0, scenario.run.control_period, name).constant is not None
-        for axis_ref, name in ((r.yaw, "yaw"), (r.pitch, "pitch"))
-    )
+    for axis_ref in (r.yaw, r.pitch):
+        held = axis_ref.waveform == "setpoints" and not axis_ref.steps  # a set-point held from t = 0
+        if not held or (axis_ref.prefilter > 0.0 and not extended):
+            return False
+    return True
+
+
+def _extended(scenario: Scenario) -> bool:
+    """Whether a lane needs the compiled kernel's extras (batch_kernel.EXT)."""
+    c, r = scenario.controller, scenario.reference
+    lag = scenario.plant.actuation == "rotor" and c.motor_lag_compensation > 0.0
+    return c.gravity_feedforward or c.cross_reaction_feedforward or lag or r.yaw.prefilter > 0 or r.pitch.prefilter > 0
+
+
+def _extras(policy, references: tuple[AxisReference, AxisReference]) -> list[float]:
+    """A lane's row of batch_kernel.EXT, read from its own actuation and reference objects (their
+    constants as they computed them: the kernel repeats only their per-step arithmetic)."""
+    a = policy.actuation
+    rotor = getattr(a, "rotor_mode", False)
+    main, tail = (a.main_motor, a.tail_motor) if rotor else (None, None)
+    cr = a.cross
+    values = dict(
+        gravity=float(a.gravity), Mg=a.params.Mg, tc=a.tc if rotor else 0.0,
+        main_lag=main.lag if main else 1.0, main_decay=main.decay if main else 0.0, main_tau0=main.tau if main else 0.0,
+        tail_lag=tail.lag if tail else 1.0, tail_decay=tail.decay if tail else 0.0, tail_tau0=tail.tau if tail else 0.0,
+        cross=float(cr is not None),
+    )  # fmt: skip
+    if cr is not None:
+        values.update(
+            cr_gain=cr.p.main_motor_gain, cr_lag_main=cr.p.main_motor_lag, cr_motor_decay=cr.motor_decay,
+            cr_lag_decay=cr.lag_decay, cr_motor_mean=cr.motor_mean, cr_lag_mean=cr.lag_mean, cr_kc=cr.p.kc,
+            cr_T0=cr.p.T0, cr_Tp=cr.p.Tp, cr_tau0=cr.tau1, cr_lag0=cr.lag,
+        )  # fmt: skip
+    for prefix, ref in zip(("y", "p"), references):
+        values.update({f"{prefix}w": ref._w, f"{prefix}a": ref._a, f"{prefix}b": ref._b, f"{prefix}c": ref._c})
+        values.update({f"{prefix}r": ref._values[0], f"{prefix}x0": ref._x3})
+    return [float(values.get(name, 0.0)) for name in EXT]
 
 
 def shape(scenario: Scenario) -> tuple:
@@ -219,7 +255,11 @@ def _inverse_moment(m, a, b):
 def _law_table(controllers: list[SlidingModePID]) -> np.ndarray:
     """(lane, batch_kernel.LAW) for one axis: the law's constants and initial state, as the kernel reads them."""
 
-    def row(c: SlidingModePID) -> list[float]:
+    def row(c: SlidingModePID | PID) -> list[float]:
+        if isinstance(c, PID):  # the law with lam = k = Lm = 0 and no adaptation is PID.output/update exactly
+            values = dict.fromkeys(LAW, 0.0)
+            values.update(dt=c.dt, freeze=c.freeze_when_saturated, kp=c.kp, kd=c.kd, ki=c.ki, E=c.E)
+            return [float(values[name]) for name in LAW]
         (plo, phi_hi), (dlo, dhi), (ilo, ihi) = c.bounds
         values = dict(
             lam=c.lam, lam2=c.lam2, k_sum=c.k_sum, phi=c.phi, eq23=c.eq23, mp=c.abs_max[0], md=c.abs_max[1],
@@ -261,18 +301,19 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     if not scenarios:
         return []
     use_numba = _use_numba(kernel)
-    first, plants, policies = _lanes_of(scenarios, batchable, "run_batch")
+    first, plants, policies = _lanes_of(scenarios, lambda s: batchable(s, kernel), "run_batch")
     n_steps, dt, h, actuation, friction, vs = first
     rotor = actuation == "rotor"
     n = len(scenarios)
-    law = {"yaw": _Lanes([p.yaw for p in policies]), "pitch": _Lanes([p.pitch for p in policies])}
     par = {k: np.array([getattr(s.params, k) for s in scenarios], dtype=float) for k in _PARAMS}
     x = [np.array([plant.state[i] for plant in plants], dtype=float) for i in range(7)]  # psi .. MR
-    refs = {}
+    refs, references = {}, {}
     for axis in AXES:
         start = [plant.observe()[0 if axis == "yaw" else 1] for plant in plants]
-        consts = [AxisReference(getattr(s.reference, axis), y0, dt, axis).constant for s, y0 in zip(scenarios, start)]
+        objects = [AxisReference(getattr(s.reference, axis), y0, dt, axis) for s, y0 in zip(scenarios, start)]
+        consts = [r.constant or (r._values[0], 0.0, 0.0) for r in objects]  # (a prefiltered one: the kernel's)
         refs[axis] = [np.array([c[i] for c in consts], dtype=float) for i in range(3)]
+        references[axis] = objects
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
 
@@ -314,7 +355,9 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
 
     k = substeps(dt, h)
     if use_numba:
-        return _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, first, k)
+        ext = [_extras(p, (ry, rp)) for p, ry, rp in zip(policies, references["yaw"], references["pitch"])]
+        extended = any(_extended(s) for s in scenarios)
+        return _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, first, k, ext, extended)
     columns = ("yaw", "pitch", "u_tail", "u_main")
     rec = {c: np.empty((n_steps, n)) for c in columns}
     rec.update({c: np.empty((n_steps, n), dtype=bool) for c in ("sat_tail", "sat_main")})
@@ -326,7 +369,7 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     failed = np.zeros(n, dtype=bool)
     u1 = np.zeros(n)
     u2 = np.zeros(n)
-    ly, lp = law["yaw"], law["pitch"]
+    ly, lp = _Lanes([p.yaw for p in policies]), _Lanes([p.pitch for p in policies])
     act_on = _acting(ly, lp, refs, policies, [s.params for s in scenarios], rotor)
     with np.errstate(all="ignore"):  # lanes past their end compute garbage that is never kept
         for step in range(n_steps + 1):
@@ -377,7 +420,7 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     return out
 
 
-def _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, first, k) -> list[Trajectory]:
+def _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, first, k, ext, extended):
     """run_batch through batch_kernel's compiled loop: the same lanes, the same trajectories."""
     n_steps, dt, h, actuation, friction, vs = first
     rotor = actuation == "rotor"
@@ -392,18 +435,20 @@ def _run_compiled(scenarios, policies, plants, par, refs, max_angle, max_rate, f
     x0 = np.array([plant.state for plant in plants], dtype=float)
     ref = np.stack([np.column_stack(refs[axis]) for axis in AXES])
     bounds = np.column_stack([max_angle, max_rate])
-    rec = np.empty((n, 6, n_steps))
+    rec = np.empty((n, 8, n_steps))
     last = np.full((n, 6), np.nan)
     rows = np.empty(n, dtype=np.int64)
     status = np.empty(n, dtype=np.int64)
     at = np.zeros((n, 4))
     friction_code = {"sign": 0, "smooth": 1, "none": 2}[friction]
-    compiled(n_steps, dt, h, k, rotor, friction_code, vs, P, law, act, x0, ref, bounds, rec, last, rows, status, at)
-    return _lane_trajectories(scenarios, refs, dt, rec, last, rows, status, at)
+    E = np.array(ext, dtype=float).reshape(n, len(EXT))
+    compiled(n_steps, dt, h, k, rotor, friction_code, vs, P, law, act, x0, ref, bounds, rec, last, rows, status, at,
+             E, extended)  # fmt: skip
+    return _lane_trajectories(scenarios, dt, rec, last, rows, status, at)
 
 
-def _lane_trajectories(scenarios, refs, dt, rec, last, rows, status, at, serial=None) -> list[Trajectory]:
-    """The compiled kernels' lanes as trajectories: rec (lane, 6, step), last (lane, 6), rows, status
+def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) -> list[Trajectory]:
+    """The compiled kernels' lanes as trajectories: rec (lane, 8, step), last (lane, 6), rows, status
     (1: left its bounds, at the state where; 2: the plant failed), as batch_kernel writes them.
     ``serial``: lanes run again serially (MuJoCo warned in them), by index."""
     n_steps = rec.shape[2]
@@ -422,9 +467,7 @@ def _lane_trajectories(scenarios, refs, dt, rec, last, rows, status, at, serial=
         elif status[i] == 2:
             diverged = _failure(t, m, f"the plant failed at t = {t:.6g} s: math domain error")
         arrays = {"t": times[:m].copy()}
-        for axis in AXES:
-            arrays[f"{axis}_ref"] = np.full(m, refs[axis][0][i])
-        for j, c in enumerate(("yaw", "pitch", "u_tail", "u_main", "sat_tail", "sat_main")):
+        for j, c in enumerate(("yaw", "pitch", "u_tail", "u_main", "sat_tail", "sat_main", "yaw_ref", "pitch_ref")):
             arrays[c] = rec[i, j, :m]  # a view: the lane's block of one array
         for j, g in enumerate(f"{g}_{axis}" for axis in AXES for g in ("kp", "kd", "ki")):
             arrays[g] = last[i, j : j + 1].copy() if m else np.empty(0)
@@ -435,11 +478,12 @@ def _lane_trajectories(scenarios, refs, dt, rec, last, rows, status, at, serial=
 
 def mujoco_batchable(scenario: Scenario) -> bool:
     """Whether this run can be a MuJoCo lane (run_mujoco_batch): the MuJoCo plant of the standard model,
-    sign or no Coulomb friction, and otherwise what :func:`batchable` asks."""
+    sign or no Coulomb friction, and otherwise what :func:`batchable` asks of the numpy kernel (the MuJoCo
+    lanes' controls, compiled or not, are the law without the compiled kernel's extras)."""
     p = scenario.plant
     if p.kind != "mujoco" or p.friction == "smooth":
         return False
-    return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")))
+    return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")), "numpy")
 
 
 def _model_field(model, name: str) -> np.ndarray:
@@ -556,7 +600,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
         K = np.column_stack([np.broadcast_to(np.asarray(lane.get(name, 0.0), dtype=float), n) for name in LANE])
         law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
         ix = np.array([getattr(p0, f"_{name}") for name in INDICES], dtype=np.int64)
-        rec = np.empty((n, 6, n_steps))
+        rec = np.empty((n, 8, n_steps))
         last = np.full((n, 6), np.nan)
         rows = np.full(n, n_steps, dtype=np.int64)
         status = np.zeros(n, dtype=np.int64)
@@ -578,7 +622,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
         for i in np.flatnonzero(again):
             full = simulate(scenarios[i])
             serial[int(i)] = Trajectory({k: full[k] for k in _LANE_COLUMNS if k in full.arrays}, full.meta)
-        return _lane_trajectories(scenarios, refs, dt, rec, last, rows, status, at, serial)
+        return _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial)
     act_on = _acting(ly, lp, refs, policies, [s.params for s in scenarios], rotor)
     rec = {c: np.empty((n_steps, n)) for c in ("yaw", "pitch", "u_tail", "u_main")}
     rec.update({c: np.empty((n_steps, n), dtype=bool) for c in ("sat_tail", "sat_main")})

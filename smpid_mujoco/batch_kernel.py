@@ -28,10 +28,90 @@ LAW = (
  PHI_HI, DLO, DHI, ILO, IHI, FREEZE, KP, KD, KI, E0, RI, LM) = range(len(LAW))  # fmt: skip
 
 
+# a lane's feed-forwards, motor-lag compensation and prefiltered set-points (batch._extras makes the table
+# from the lane's own actuation and reference objects; a flag or w of 0 turns each off)
+EXT = (
+    "gravity", "Mg", "tc", "main_lag", "main_decay", "main_tau0", "tail_lag", "tail_decay", "tail_tau0",
+    "cross", "cr_gain", "cr_lag_main", "cr_motor_decay", "cr_lag_decay", "cr_motor_mean", "cr_lag_mean",
+    "cr_kc", "cr_T0", "cr_Tp", "cr_tau0", "cr_lag0",
+    "yw", "ya", "yb", "yc", "yr", "yx0", "pw", "pa", "pb", "pc", "pr", "px0",
+)  # fmt: skip
+
+
+def _prefiltered(w, a, b, c, r, x1, x2, x3):
+    """AxisReference.__call__ with its prefilter, for a set-point r: (xd1, xd1', xd1'') and the next state."""
+    out0, out1, out2 = x3, w * (x2 - x3), w * w * (x1 - 2.0 * x2 + x3)
+    d1, d2, d3 = x1 - r, x2 - r, x3 - r
+    return out0, out1, out2, r + a * d1, r + a * d2 + b * d1, r + a * d3 + b * d2 + c * d1
+
+
+def _cross_targets(e, rotor, u_main, a1, b1, tau1):
+    """CrossReactionModel._targets: (c, d, A)."""
+    if not rotor:
+        return 2.0 * u_main / (b1 + math.sqrt(b1 * b1 + 4.0 * a1 * abs(u_main))), 0.0, 0.0
+    c = e[10] * u_main
+    t_m = e[11]
+    d = tau1 - c
+    return c, d, (d * t_m / (t_m - e[18]) if t_m != e[18] else 0.0)
+
+
+def _cross_mr(e, tau1, lag):
+    """CrossReactionModel._mr."""
+    kc, T0, Tp = e[16], e[17], e[18]
+    return kc * T0 / Tp * tau1 + kc * (1.0 - T0 / Tp) * lag
+
+
+def _motor_voltage(tau, lag, tc, tau_wanted, gain, u_max):
+    """RotorActuation._voltage (MotorModel.voltage_for with lag compensation tc > 0): (u, saturated)."""
+    u = (tau + lag / tc * (tau_wanted - tau)) / gain if tc > 0.0 else tau_wanted / gain
+    if -u_max <= u <= u_max:
+        return u, False
+    return (u_max if u > 0.0 else -u_max), True
+
+
+def _actuate(e, rotor, v_yaw, v_pitch, pitch, iy, ip, a1, b1, a2, b2, main_gain, tail_gain, u_max, mt, tt, ct, cl):
+    """TorqueActuation/RotorActuation.apply with the feed-forwards and lag compensation, for one lane:
+    (u_tail, u_main, tail saturated, main saturated) and the motors' and cross-reaction model's states."""
+    m_pitch = ip * v_pitch
+    if e[0] != 0.0:
+        m_pitch = m_pitch + e[1] * math.sin(pitch)
+    m_yaw = iy * v_yaw
+    if not rotor:
+        if e[9] != 0.0:
+            c, d, a = _cross_targets(e, rotor, m_pitch, a1, b1, ct)
+            m_yaw += _cross_mr(e, c + d * e[14], c + a * e[14] + (cl - c - a) * e[15])
+            cl = c + a * e[12] + (cl - c - a) * e[13]
+            ct = c + d * e[12]
+        return m_yaw, m_pitch, False, False, mt, tt, ct, cl
+    tau_main = 2.0 * m_pitch / (b1 + math.sqrt(b1 * b1 + 4.0 * a1 * abs(m_pitch)))
+    um, sat_main = _motor_voltage(mt, e[3], e[2], tau_main, main_gain, u_max)
+    if e[9] != 0.0:
+        c, d, a = _cross_targets(e, rotor, um, a1, b1, ct)
+        m_yaw += _cross_mr(e, c + d * e[14], c + a * e[14] + (cl - c - a) * e[15])
+        cl = c + a * e[12] + (cl - c - a) * e[13]
+        ct = c + d * e[12]
+    tau_tail = 2.0 * m_yaw / (b2 + math.sqrt(b2 * b2 + 4.0 * a2 * abs(m_yaw)))
+    ut, sat_tail = _motor_voltage(tt, e[6], e[2], tau_tail, tail_gain, u_max)
+    target = main_gain * um
+    mt = target + (mt - target) * e[4]
+    target = tail_gain * ut
+    tt = target + (tt - target) * e[7]
+    return ut, um, sat_tail, sat_main, mt, tt, ct, cl
+
+
 def _constants(a):
     """A lane's row of the law's table as a tuple: constants numba keeps in registers, where an array
     row would be read again after every store into the recording (it cannot rule out that they alias)."""
     return (  # one per LAW column
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
+        a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
+        a[22], a[23], a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31], a[32],
+    )  # fmt: skip
+
+
+def _extras(a):
+    """A lane's row of the EXT table as a tuple (as _constants)."""
+    return (  # one per EXT column
         a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
         a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
         a[22], a[23], a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31], a[32],
@@ -113,11 +193,13 @@ def _derivatives(I1, I2, a1, b1, a2, b2, Mg, B1p, B2p, B1y, B2y, kg, k1, T11, T1
     return dq, ddq, dw, ddw, dr1, dr2, dcr, math.isinf(q)
 
 
-def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs, bounds, rec, last, rows, status, at):
+def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs, bounds, rec, last, rows, status, at,
+           ext, extended):  # fmt: skip
     """Every lane's loop. P: (lane, 21) parameters in batch._PARAMS order; law: (axis, lane, LAW);
     act: (lane, 5) = inertia_yaw, inertia_pitch, main gain, tail gain, u_max; x0: (lane, 7) the state
     [psi, psi', phi, phi', tau1, tau2, MR]; refs: (axis, lane, 3); bounds: (lane, 2) = max angle, rate.
-    Out: rec (lane, 6, step) = yaw, pitch, u_tail, u_main, sat_tail, sat_main; last (lane, 6) the gains of
+    ext: (lane, EXT), used where ``extended``. Out: rec (lane, 8, step) = yaw, pitch, u_tail, u_main,
+    sat_tail, sat_main, yaw_ref, pitch_ref; last (lane, 6) the gains of
     the last kept row (kp, kd, ki yaw, then pitch); rows (lane) kept; status (lane) 0 ended, 1 left its
     bounds, 2 plant failed; at (lane, 4) the state where it left them."""
     n = P.shape[0]
@@ -137,6 +219,10 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
         pkp, pkd, pki, pE, pri, plm = cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM]
         ry, ry_d, ry_dd = refs[0, i, 0], refs[0, i, 1], refs[0, i, 2]
         rp, rp_d, rp_dd = refs[1, i, 0], refs[1, i, 1], refs[1, i, 2]
+        e = _extras(ext[i])
+        mt, tt, ct, cl = e[5], e[8], e[19], e[20]  # the motors' and the cross-reaction model's states
+        yx1 = yx2 = yx3 = e[26]
+        px1 = px2 = px3 = e[32]
         u1 = 0.0
         u2 = 0.0
         rows[i] = n_steps
@@ -157,9 +243,17 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
                 break
             if step == n_steps:
                 break
+            if extended and e[21] > 0.0:
+                ry, ry_d, ry_dd, yx1, yx2, yx3 = _prefiltered(e[21], e[22], e[23], e[24], e[25], yx1, yx2, yx3)
+            if extended and e[27] > 0.0:
+                rp, rp_d, rp_dd, px1, px2, px3 = _prefiltered(e[27], e[28], e[29], e[30], e[31], px1, px2, px3)
             v_yaw, ye1, ye2, ys, ylm = _output(cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, yaw, yaw_rate)
             v_pitch, pe1, pe2, ps, plm = _output(cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, pitch, pitch_rate)
-            if rotor:  # pitch first, as RotorActuation.apply
+            if extended:
+                ut, um, sat_tail, sat_main, mt, tt, ct, cl = _actuate(
+                    e, rotor, v_yaw, v_pitch, pitch, iy, ip, a1, b1, a2, b2, main_gain, tail_gain, u_max, mt, tt, ct, cl
+                )
+            elif rotor:  # pitch first, as RotorActuation.apply
                 um, sat_main = _voltage(ip * v_pitch, a1, b1, main_gain, u_max)
                 ut, sat_tail = _voltage(iy * v_yaw, a2, b2, tail_gain, u_max)
             else:
@@ -168,6 +262,7 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
             r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
             r[4, step] = 1.0 if sat_tail else 0.0
             r[5, step] = 1.0 if sat_main else 0.0
+            r[6, step], r[7, step] = ry, rp
             gains = (ykp, ykd, yki, pkp, pkd, pki)  # the gains used in this row
             ykp, ykd, yki, yE, yri = _update(cy, ykp, ykd, yki, yE, yri, ye1, ye2, ys, ry, sat_tail)
             pkp, pkd, pki, pE, pri = _update(cp, pkp, pkd, pki, pE, pri, pe1, pe2, ps, rp, sat_main)
@@ -272,6 +367,7 @@ def _mujoco_controls(
         r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
         r[4, step] = 1.0 if sat_tail else 0.0
         r[5, step] = 1.0 if sat_main else 0.0
+        r[6, step], r[7, step] = ry, rp
         last[i, 0], last[i, 1], last[i, 2] = cy[KP], cy[KD], cy[KI]
         last[i, 3], last[i, 4], last[i, 5] = cp[KP], cp[KD], cp[KI]
         ykp, ykd, yki, yE, yri = _update(cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], ye1, ye2, ys, ry, sat_tail)
@@ -303,8 +399,11 @@ if njit is not None:
     from .plants.mujoco_plant import _mean_moment as _serial_mean_moment  # the serial plant's, compiled
 
     _mean_moment = njit(cache=True)(_serial_mean_moment)
-    _constants, _output, _update, _voltage, _derivatives = (
-        njit(cache=True)(f) for f in (_constants, _output, _update, _voltage, _derivatives)
+    _constants, _extras, _output, _update, _voltage, _derivatives = (
+        njit(cache=True)(f) for f in (_constants, _extras, _output, _update, _voltage, _derivatives)
+    )
+    _prefiltered, _cross_targets, _cross_mr, _motor_voltage, _actuate = (
+        njit(cache=True)(f) for f in (_prefiltered, _cross_targets, _cross_mr, _motor_voltage, _actuate)
     )
     kernel = njit(cache=True)(_lanes)
     mujoco_controls = njit(cache=True)(_mujoco_controls)

@@ -304,9 +304,12 @@ def nested(flat: dict[str, Any]) -> dict:
 
 
 def deep_update(target: dict, changes: dict) -> dict:
-    """Merge nested dicts in place (later --set options win)."""
+    """Merge nested dicts into ``target`` in place (later --set options win). The tables of ``changes``
+    are copied, never linked: a later merge into ``target`` must not write into the caller's dicts."""
     for k, v in changes.items():
-        if isinstance(v, dict) and isinstance(target.get(k), dict):
+        if isinstance(v, dict):
+            if not isinstance(target.get(k), dict):
+                target[k] = {}
             deep_update(target[k], v)
         else:
             target[k] = v

@@ -27,6 +27,26 @@ OPTIONS = {
     "smooth-friction": {"plant": {"friction": "smooth"}},
     "diverging-at-rate-0.3": {"run": {"max_abs_rate": 0.3}},
 }
+# what only the compiled kernel takes (batchable(s, "numpy") is False for these)
+COMPILED_OPTIONS = {
+    "gravity-feedforward": {"controller": {"gravity_feedforward": True}},
+    "cross-reaction-feedforward": {"controller": {"cross_reaction_feedforward": True}},
+    "lag-compensation+both-feedforwards": {
+        "controller": {"gravity_feedforward": True, "cross_reaction_feedforward": True, "motor_lag_compensation": 0.3}
+    },
+    "prefiltered-set-points": {"reference": {"yaw": {"prefilter": 1.0}, "pitch": {"prefilter": 5.0}}},
+    "pid+anti-windup": {"controller": {"kind": "pid", "yaw": {"conditional_integration": True}}},
+    "the-trms-rotor-configuration": {
+        "controller": {
+            "gravity_feedforward": True,
+            "cross_reaction_feedforward": True,
+            "motor_lag_compensation": 0.3,
+            "yaw": {"boundary_layer": 0.05, "projection": True},
+        },
+        "reference": {"yaw": {"prefilter": 1.0}, "pitch": {"prefilter": 5.0}},
+        "initial": {"main_rotor": 0.1, "tail_rotor": -0.05},
+    },
+}
 KINDS = ("smpid", "fixed-gains", "smc", "boundary-layer")
 
 
@@ -75,19 +95,42 @@ def test_every_lane_equals_the_serial_run_of_its_scenario(actuation, name, kerne
         assert any(lane.diverged for lane in batch)
 
 
+@pytest.mark.parametrize("actuation", ["torque", "rotor"])
+@pytest.mark.parametrize("name", COMPILED_OPTIONS)
+def test_the_compiled_kernel_takes_feedforwards_lag_compensation_and_prefilters(actuation, name):
+    """Each lane, with the actuation's feed-forwards (gravity, the cross-reaction's model), motor-lag
+    compensation and prefiltered set-points, equals its serial run bit for bit — references included."""
+    scenarios = lanes(actuation, COMPILED_OPTIONS[name])
+    assert all(batchable(s) for s in scenarios) and not any(batchable(s, "numpy") for s in scenarios)
+    for lane, s in zip(run_batch(scenarios, kernel="numba"), scenarios):
+        serial = simulate(s)
+        assert len(lane) == len(serial) and lane.diverged == serial.diverged
+        for column, values in lane.arrays.items():
+            expected = serial[column] if len(values) == len(lane) else serial[column][-1:]
+            np.testing.assert_array_equal(values, expected, err_msg=column)
+        if "prefilter" in name or "configuration" in name:
+            assert np.ptp(lane["pitch_ref"]) > 0.01  # the reference moves
+
+
 def test_what_a_batch_cannot_take_is_said_and_refused():
     base = [{"plant": {"kind": "analytic"}}]
     assert batchable(load("paper", base))
     for change in (
-        {"controller": {"kind": "pid"}},
         {"plant": {"kind": "mujoco"}},
         {"plant": {"model": "rotondo2013", "actuation": "rotor"}},
-        {"controller": {"gravity_feedforward": True}},
         {"sensors": {"noise_yaw": 1e-3}},
-        {"reference": {"pitch": {"prefilter": 2.0}}},
+        {"reference": {"pitch": {"steps": [[1.0, 0.2]]}}},
+        {"reference": {"yaw": {"waveform": "sine"}}},
         {"disturbance": {"yaw": {"step_value": 0.01}}},
     ):
         assert not batchable(load("paper", [*base, change])), change
+    for change in (  # only the compiled kernel's
+        {"controller": {"kind": "pid"}},
+        {"controller": {"gravity_feedforward": True}},
+        {"reference": {"pitch": {"prefilter": 2.0}}},
+    ):
+        s = load("paper", [*base, change])
+        assert batchable(s) and not batchable(s, "numpy"), change
     with pytest.raises(ValueError, match="one shape"):
         run_batch([load("paper", base), load("paper", [*base, {"run": {"duration": 1.0}}])])
 

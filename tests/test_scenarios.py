@@ -88,3 +88,12 @@ def test_the_readme_scenario_example_loads(tmp_path):
     sc = load(str(path))
     assert sc.name == "my-run" and sc.reference.pitch.steps == ((5.0, 0.1),)
     assert sc.controller.yaw == load("paper").controller.yaw  # untouched tables keep their defaults
+
+
+def test_load_never_writes_into_the_callers_overrides():
+    """A later override's table merged into an earlier one's must not reach the caller's dict (it once
+    did: a loop of loads over one base list saw the previous iteration's model)."""
+    base = [{"plant": {"kind": "analytic"}}]
+    load("paper", [*base, {"plant": {"model": "rotondo2013", "actuation": "rotor"}}])
+    assert base == [{"plant": {"kind": "analytic"}}]
+    assert load("paper", base).plant.model == "standard"
