@@ -660,6 +660,13 @@ MUTANTS = [
         "test_scenarios",
     ),
     (
+        M + "batch_kernel.py",
+        "rp, rp_d, rp_dd, x[7], x[8], x[9] = _prefiltered(e[27], e[28], e[29], e[30], e[31], x[7], x[8], x[9])",
+        "rp, rp_d, rp_dd, x[7], x[8], x[9] = _prefiltered(e[27], e[28], e[29], e[30], e[31], x[7], x[7], x[9])",
+        "MuJoCo lanes: the pitch prefilter's second state read from its first",
+        "test_batch",
+    ),
+    (
         M + "campaign/spec.py",
         "spawn_key=(case, zlib.crc32(name.encode()))",
         "spawn_key=(zlib.crc32(name.encode()),)",

@@ -476,14 +476,14 @@ def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) 
     return out
 
 
-def mujoco_batchable(scenario: Scenario) -> bool:
+def mujoco_batchable(scenario: Scenario, kernel: str = "auto") -> bool:
     """Whether this run can be a MuJoCo lane (run_mujoco_batch): the MuJoCo plant of the standard model,
-    sign or no Coulomb friction, and otherwise what :func:`batchable` asks of the numpy kernel (the MuJoCo
-    lanes' controls, compiled or not, are the law without the compiled kernel's extras)."""
+    sign or no Coulomb friction, and otherwise what :func:`batchable` asks (the compiled controls take
+    the compiled kernel's extras too)."""
     p = scenario.plant
     if p.kind != "mujoco" or p.friction == "smooth":
         return False
-    return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")), "numpy")
+    return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")), kernel)
 
 
 def _model_field(model, name: str) -> np.ndarray:
@@ -551,10 +551,9 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     if not scenarios:
         return []
     use_numba = _use_numba(kernel)
-    first, plants, policies = _lanes_of(scenarios, mujoco_batchable, "run_mujoco_batch")
+    first, plants, policies = _lanes_of(scenarios, lambda s: mujoco_batchable(s, kernel), "run_mujoco_batch")
     n_steps, dt, _, _, _, _ = first
     n = len(scenarios)
-    ly, lp = _Lanes([p.yaw for p in policies]), _Lanes([p.pitch for p in policies])
     p0 = plants[0]
     qy, qp, vy, vp = p0._qyaw, p0._qpitch, p0._vyaw, p0._vpitch
     u_lead, u_lag, u_mth, u_tth = p0._u_lead, p0._u_lag, p0._u_main_thrust, p0._u_tail_thrust
@@ -576,12 +575,15 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     inv_lt = np.array([p._inv_lt for p in plants])
     kgy = np.array([p._kgy for p in plants])
     refs = {}
+    references = {}
     for axis, j in (("yaw", 0), ("pitch", 1)):
-        consts = [
-            AxisReference(getattr(s.reference, axis), plant.observe()[j], dt, axis).constant
+        objects = [
+            AxisReference(getattr(s.reference, axis), plant.observe()[j], dt, axis)
             for s, plant in zip(scenarios, plants)
         ]
+        consts = [r.constant or (r._values[0], 0.0, 0.0) for r in objects]  # (a prefiltered one: the kernel's)
         refs[axis] = [np.array([c[k] for c in consts], dtype=float) for k in range(3)]
+        references[axis] = objects
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
     if use_numba:
@@ -598,6 +600,12 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
             lane["tail_gain"] = [p.actuation.tail_motor.gain for p in policies]
             lane["u_max"] = [p.actuation.u_max for p in policies]
         K = np.column_stack([np.broadcast_to(np.asarray(lane.get(name, 0.0), dtype=float), n) for name in LANE])
+        ext = [_extras(p, (ry, rp)) for p, ry, rp in zip(policies, references["yaw"], references["pitch"])]
+        E = np.array(ext, dtype=float).reshape(n, len(EXT))
+        extended = any(_extended(s) for s in scenarios)
+        # the states the kernel carries: both motors' models, the cross-reaction model's (tau1, lag), the prefilters'
+        xs = np.column_stack([E[:, EXT.index(c)] for c in ("main_tau0", "tail_tau0", "cr_tau0", "cr_lag0")]
+                             + [E[:, EXT.index("yx0")]] * 3 + [E[:, EXT.index("px0")]] * 3)  # fmt: skip
         law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
         ix = np.array([getattr(p0, f"_{name}") for name in INDICES], dtype=np.int64)
         rec = np.empty((n, 8, n_steps))
@@ -611,7 +619,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
         for step in range(n_steps + 1):
             mujoco_controls(
                 step, 0.5 * dt, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc,
-                rec, last, rows, status, at,
+                rec, last, rows, status, at, E, xs, extended,
             )  # fmt: skip
             if step == n_steps or not alive.any():
                 break
@@ -623,6 +631,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
             full = simulate(scenarios[i])
             serial[int(i)] = Trajectory({k: full[k] for k in _LANE_COLUMNS if k in full.arrays}, full.meta)
         return _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial)
+    ly, lp = _Lanes([p.yaw for p in policies]), _Lanes([p.pitch for p in policies])
     act_on = _acting(ly, lp, refs, policies, [s.params for s in scenarios], rotor)
     rec = {c: np.empty((n_steps, n)) for c in ("yaw", "pitch", "u_tail", "u_main")}
     rec.update({c: np.empty((n_steps, n), dtype=bool) for c in ("sat_tail", "sat_main")})

@@ -318,13 +318,16 @@ INDICES = ("qyaw", "qpitch", "vyaw", "vpitch", "a_main", "a_tail", "u_lead", "u_
 
 
 def _mujoco_controls(
-    step, half, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc, rec, last, rows, status, at
-):
+    step, half, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc, rec, last, rows, status, at,
+    ext, xs, extended,
+):  # fmt: skip
     """One control step of every live MuJoCo lane, everything before ``Batch.step``: the loop's bound
     check, the law on both axes and the actuation (ClosedLoop), the row and the gains it used, the law's
     update, then MujocoPlant.step's inputs (rotor values or voltages and the thrusts in ``ctrl``, the
     gyroscopic moment at mid-step in ``qfrc_applied``). ``law``: (axis, lane, LAW), its state columns
-    updated in place; K: (lane, LANE); ix: INDICES; rec, last, rows, status, at as in _lanes."""
+    updated in place; K: (lane, LANE); ix: INDICES; rec, last, rows, status, at as in _lanes; ext: (lane,
+    EXT) and xs: (lane, 10) the motors', the cross-reaction model's and the prefilters' states (updated in
+    place), used where ``extended``."""
     qy, qp, vy, vp, a_main, a_tail = ix[0], ix[1], ix[2], ix[3], ix[4], ix[5]
     u_lead, u_lag, u_mth, u_tth, u_mm, u_tm = ix[6], ix[7], ix[8], ix[9], ix[10], ix[11]
     n_steps = rec.shape[2]
@@ -346,18 +349,28 @@ def _mujoco_controls(
         if step == n_steps:
             continue
         cy, cp = law[0, i], law[1, i]
-        ry = k[20]
-        rp = k[23]
+        ry, ry_d, ry_dd = k[20], k[21], k[22]
+        rp, rp_d, rp_dd = k[23], k[24], k[25]
+        e = ext[i]
+        x = xs[i]
+        if extended and e[21] > 0.0:
+            ry, ry_d, ry_dd, x[4], x[5], x[6] = _prefiltered(e[21], e[22], e[23], e[24], e[25], x[4], x[5], x[6])
+        if extended and e[27] > 0.0:
+            rp, rp_d, rp_dd, x[7], x[8], x[9] = _prefiltered(e[27], e[28], e[29], e[30], e[31], x[7], x[8], x[9])
         v_yaw, ye1, ye2, ys, ylm = _output(
-            cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM], ry, k[21], k[22], yaw, yaw_rate
+            cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM], ry, ry_d, ry_dd, yaw, yaw_rate
         )
         v_pitch, pe1, pe2, ps, plm = _output(
-            cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM], rp, k[24], k[25], pitch, pitch_rate
+            cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM], rp, rp_d, rp_dd, pitch, pitch_rate
         )
         cy[LM] = ylm
         cp[LM] = plm
         a1, b1, a2, b2 = k[5], k[6], k[7], k[8]
-        if rotor:  # pitch first, as RotorActuation.apply
+        if extended:
+            ut, um, sat_tail, sat_main, x[0], x[1], x[2], x[3] = _actuate(
+                e, rotor, v_yaw, v_pitch, pitch, k[0], k[1], a1, b1, a2, b2, k[2], k[3], k[4], x[0], x[1], x[2], x[3]
+            )
+        elif rotor:  # pitch first, as RotorActuation.apply
             um, sat_main = _voltage(k[1] * v_pitch, a1, b1, k[2], k[4])
             ut, sat_tail = _voltage(k[0] * v_yaw, a2, b2, k[3], k[4])
         else:

@@ -169,3 +169,18 @@ def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation
     if "diverging" in name:
         assert any(lane.diverged for lane in batch)
     assert not mujoco_batchable(load("paper", [{"plant": {"friction": "smooth"}}]))
+
+
+@pytest.mark.parametrize("actuation", ["torque", "rotor"])
+@pytest.mark.parametrize("name", COMPILED_OPTIONS)
+def test_compiled_mujoco_lanes_take_feedforwards_lag_compensation_and_prefilters(name, actuation):
+    from smpid_mujoco.batch import mujoco_batchable, run_mujoco_batch
+
+    scenarios = lanes(actuation, COMPILED_OPTIONS[name], n=4, kind="mujoco")
+    assert all(mujoco_batchable(s) for s in scenarios) and not any(mujoco_batchable(s, "numpy") for s in scenarios)
+    for lane, s in zip(run_mujoco_batch(scenarios, kernel="numba"), scenarios):
+        serial = simulate(s)
+        assert len(lane) == len(serial) and lane.diverged == serial.diverged
+        for column, values in lane.arrays.items():
+            expected = serial[column] if len(values) == len(lane) else serial[column][-1:]
+            np.testing.assert_array_equal(values, expected, err_msg=column)

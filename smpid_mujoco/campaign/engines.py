@@ -1,9 +1,9 @@
 """Where a campaign's runs execute; each engine yields finished shards, in any order, as (index, rows).
 
 - ``serial``: this process, one run after another (tests, debugging).
-- ``batch``: a pool of worker processes, one whole shard per task, whose runs go through
-  smpid_mujoco.batch in lockstep where they can (the standard model's analytic or MuJoCo plant with a
-  sliding-mode law; smpid_mujoco/batch.py), the rest one by one.
+- ``batch``: a pool of worker processes, each shard split among them (a task per core's share), whose
+  runs go through smpid_mujoco.batch in lockstep where they can (smpid_mujoco/batch.py: batchable,
+  mujoco_batchable), the rest one by one.
   Its lanes equal the serial runs bit for bit (with numba; numpy's tanh differs from the math module's
   in the last bit, under ``smooth`` friction), so its table equals the others'.
 - ``local``: a pool of worker processes, one per core; work goes out in small tasks (TASK_RUNS runs) so the
@@ -67,13 +67,18 @@ def _pool(calls: list[tuple], workers: int | None) -> Iterator[tuple]:
 
 
 def local(campaign: Campaign, shards: list[int], progress: Callable[[int], None], workers: int | None = None, **_):
+    return _in_tasks(campaign, shards, progress, workers, TASK_RUNS, batch=False)
+
+
+def _in_tasks(campaign: Campaign, shards: list[int], progress, workers: int | None, size: int, *, batch: bool):
+    """The shards' runs in tasks of ``size`` runs on the pool, put back together into whole shards."""
     calls = []  # ((shard, runs), run_rows, args)
     for j in shards:
         r = _bounds(campaign, j)
-        for a in range(r.start, r.stop, TASK_RUNS):
-            runs = range(a, min(a + TASK_RUNS, r.stop))
-            calls.append(((j, runs), run_rows, (campaign, runs)))
-    waiting = {j: len(range(0, len(_bounds(campaign, j)), TASK_RUNS)) for j in shards}
+        for a in range(r.start, r.stop, size):
+            runs = range(a, min(a + size, r.stop))
+            calls.append(((j, runs), run_rows, (campaign, runs, batch)))
+    waiting = {j: len(range(0, len(_bounds(campaign, j)), size)) for j in shards}
     parts: dict[int, dict[int, list]] = {j: {} for j in shards}
     for (j, runs), rows in _pool(calls, workers):
         parts[j][runs.start] = rows
@@ -134,9 +139,11 @@ def dask(
 
 
 def batch(campaign: Campaign, shards: list[int], progress: Callable[[int], None], workers: int | None = None, **_):
-    for j, (_, rows) in _pool([(j, run_shard, (campaign, j, True)) for j in shards], workers):
-        progress(len(rows))
-        yield j, rows
+    """A shard's runs as lanes, split among the workers (a shard per worker would leave cores idle when
+    there are fewer shards than cores, or unequal ones)."""
+    cores = workers or os.cpu_count() or 1
+    size = max(1, -(-campaign.shard_size // cores))
+    return _in_tasks(campaign, shards, progress, workers, size, batch=True)
 
 
 def engine(name: str) -> Callable:

@@ -72,7 +72,7 @@ def refused(row: dict, exc: InputError) -> dict:
     return row
 
 
-def run_rows(campaign: Campaign, runs: range, *, batch: bool = False) -> list[dict]:
+def run_rows(campaign: Campaign, runs: range, batch: bool = False) -> list[dict]:
     """The rows of ``runs``, in order; with ``batch``, the runs smpid_mujoco.batch can take go through it
     in lockstep (analytic or MuJoCo lanes, grouped by shape, BATCH_LANES at a time), the others one by one."""
     if not batch:
