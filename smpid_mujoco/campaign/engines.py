@@ -1,7 +1,8 @@
 """Where a campaign's runs execute; each engine yields finished shards, in any order, as (index, rows).
 
 - ``serial``: this process, one run after another (tests, debugging).
-- ``batch``: a pool of worker processes, each shard split among them (a task per core's share), whose
+- ``batch``: a pool of worker processes, tasks of a shard or of an equal share of the runs per worker,
+  whichever is smaller, whose
   runs go through smpid_mujoco.batch in lockstep where they can (smpid_mujoco/batch.py: batchable,
   mujoco_batchable), the rest one by one.
   Its lanes equal the serial runs bit for bit (with numba; numpy's tanh differs from the math module's
@@ -139,10 +140,11 @@ def dask(
 
 
 def batch(campaign: Campaign, shards: list[int], progress: Callable[[int], None], workers: int | None = None, **_):
-    """A shard's runs as lanes, split among the workers (a shard per worker would leave cores idle when
-    there are fewer shards than cores, or unequal ones)."""
+    """A shard's runs as lanes, in tasks of at most a shard and at most an equal share of the runs to do
+    per worker (whole shards alone would leave a core idle beside one large shard and a small one)."""
     cores = workers or os.cpu_count() or 1
-    size = max(1, -(-campaign.shard_size // cores))
+    todo = sum(len(_bounds(campaign, j)) for j in shards)
+    size = max(1, min(campaign.shard_size, -(-todo // cores)))
     return _in_tasks(campaign, shards, progress, workers, size, batch=True)
 
 
