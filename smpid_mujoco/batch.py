@@ -91,8 +91,7 @@ def _extras(policy, references: tuple[AxisReference, AxisReference]) -> list[flo
             cr_T0=cr.p.T0, cr_Tp=cr.p.Tp, cr_tau0=cr.tau1, cr_lag0=cr.lag,
         )  # fmt: skip
     for prefix, ref in zip(("y", "p"), references):
-        values.update({f"{prefix}w": ref._w, f"{prefix}a": ref._a, f"{prefix}b": ref._b, f"{prefix}c": ref._c})
-        values.update({f"{prefix}r": ref._values[0], f"{prefix}x0": ref._x3})
+        values.update(zip((f"{prefix}{k}" for k in ("w", "a", "b", "c", "r", "x0")), ref.prefilter_state))
     return [float(values.get(name, 0.0)) for name in EXT]
 
 
@@ -311,7 +310,7 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     for axis in AXES:
         start = [plant.observe()[0 if axis == "yaw" else 1] for plant in plants]
         objects = [AxisReference(getattr(s.reference, axis), y0, dt, axis) for s, y0 in zip(scenarios, start)]
-        consts = [r.constant or (r._values[0], 0.0, 0.0) for r in objects]  # (a prefiltered one: the kernel's)
+        consts = [r.constant or (r.prefilter_state[4], 0.0, 0.0) for r in objects]  # prefiltered: the kernel's
         refs[axis] = [np.array([c[i] for c in consts], dtype=float) for i in range(3)]
         references[axis] = objects
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
@@ -581,7 +580,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
             AxisReference(getattr(s.reference, axis), plant.observe()[j], dt, axis)
             for s, plant in zip(scenarios, plants)
         ]
-        consts = [r.constant or (r._values[0], 0.0, 0.0) for r in objects]  # (a prefiltered one: the kernel's)
+        consts = [r.constant or (r.prefilter_state[4], 0.0, 0.0) for r in objects]  # prefiltered: the kernel's
         refs[axis] = [np.array([c[k] for c in consts], dtype=float) for k in range(3)]
         references[axis] = objects
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])

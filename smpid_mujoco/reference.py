@@ -87,6 +87,12 @@ class AxisReference:
         """(xd1, 0, 0) when the reference is a set-point held from t = 0 without prefilter, else None."""
         return self._constant
 
+    @property
+    def prefilter_state(self) -> tuple[float, float, float, float, float, float]:
+        """(w, a, b, c, first set-point, x3): the prefilter's bandwidth, its propagation constants (module
+        docstring), the set-point it starts toward and its output now — what the batch kernel repeats."""
+        return self._w, self._a, self._b, self._c, self._values[0], self._x3
+
     def setpoint(self, t: float) -> float:
         """The raw (unfiltered) reference at time t."""
         return self.raw(t)[0]

@@ -71,6 +71,17 @@ def lanes(actuation: str, option: dict, n: int = 6, kind: str = "analytic") -> l
     return out
 
 
+def assert_each_lane_is_its_serial_run(batch, scenarios) -> None:
+    """Every column a lane returns equals the serial run's bit for bit (the gains: its last row), and so
+    do its length and its divergence record."""
+    for lane, s in zip(batch, scenarios, strict=True):
+        serial = simulate(s)
+        assert len(lane) == len(serial) and lane.diverged == serial.diverged
+        for column, values in lane.arrays.items():
+            expected = serial[column] if len(values) == len(lane) else serial[column][-1:]
+            np.testing.assert_array_equal(values, expected, err_msg=column)
+
+
 @pytest.mark.parametrize("kernel", ["numpy", "numba"])
 @pytest.mark.parametrize("actuation", ["torque", "rotor"])
 @pytest.mark.parametrize("name", OPTIONS)
@@ -102,14 +113,10 @@ def test_the_compiled_kernel_takes_feedforwards_lag_compensation_and_prefilters(
     compensation and prefiltered set-points, equals its serial run bit for bit — references included."""
     scenarios = lanes(actuation, COMPILED_OPTIONS[name])
     assert all(batchable(s) for s in scenarios) and not any(batchable(s, "numpy") for s in scenarios)
-    for lane, s in zip(run_batch(scenarios, kernel="numba"), scenarios):
-        serial = simulate(s)
-        assert len(lane) == len(serial) and lane.diverged == serial.diverged
-        for column, values in lane.arrays.items():
-            expected = serial[column] if len(values) == len(lane) else serial[column][-1:]
-            np.testing.assert_array_equal(values, expected, err_msg=column)
-        if "prefilter" in name or "configuration" in name:
-            assert np.ptp(lane["pitch_ref"]) > 0.01  # the reference moves
+    batch = run_batch(scenarios, kernel="numba")
+    assert_each_lane_is_its_serial_run(batch, scenarios)
+    if "prefilter" in name or "configuration" in name:
+        assert all(np.ptp(lane["pitch_ref"]) > 0.01 for lane in batch)  # the reference moves
 
 
 def test_what_a_batch_cannot_take_is_said_and_refused():
@@ -160,12 +167,7 @@ def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation
     scenarios = lanes(actuation, MUJOCO_OPTIONS[name], kind="mujoco")
     assert all(mujoco_batchable(s) for s in scenarios)
     batch = run_mujoco_batch(scenarios, kernel=kernel)
-    for lane, s in zip(batch, scenarios):
-        serial = simulate(s)
-        assert len(lane) == len(serial) and lane.diverged == serial.diverged
-        for column, values in lane.arrays.items():
-            expected = serial[column] if len(values) == len(lane) else serial[column][-1:]
-            np.testing.assert_array_equal(values, expected, err_msg=column)
+    assert_each_lane_is_its_serial_run(batch, scenarios)
     if "diverging" in name:
         assert any(lane.diverged for lane in batch)
     assert not mujoco_batchable(load("paper", [{"plant": {"friction": "smooth"}}]))
@@ -178,9 +180,4 @@ def test_compiled_mujoco_lanes_take_feedforwards_lag_compensation_and_prefilters
 
     scenarios = lanes(actuation, COMPILED_OPTIONS[name], n=4, kind="mujoco")
     assert all(mujoco_batchable(s) for s in scenarios) and not any(mujoco_batchable(s, "numpy") for s in scenarios)
-    for lane, s in zip(run_mujoco_batch(scenarios, kernel="numba"), scenarios):
-        serial = simulate(s)
-        assert len(lane) == len(serial) and lane.diverged == serial.diverged
-        for column, values in lane.arrays.items():
-            expected = serial[column] if len(values) == len(lane) else serial[column][-1:]
-            np.testing.assert_array_equal(values, expected, err_msg=column)
+    assert_each_lane_is_its_serial_run(run_mujoco_batch(scenarios, kernel="numba"), scenarios)
