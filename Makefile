@@ -2,27 +2,30 @@
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
+# The lock (constraints.txt) pins every package that make test installs; `make test LOCK=` takes today's newest.
+LOCK   ?= constraints.txt
+PIN    := $(if $(LOCK),-c $(LOCK))
 
-.PHONY: demo test paper conditions study lint mutants clean
+.PHONY: demo test paper conditions study lint mutants lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 # Reinstall only when the project's metadata changes.
-$(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e .
+$(VENV)/.installed: pyproject.toml $(LOCK) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet $(PIN) -e .
 	touch $@
 
-$(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+$(VENV)/.installed-test: pyproject.toml $(LOCK) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet $(PIN) -e '.[test]'
 	touch $@ $(VENV)/.installed
 
 demo: $(VENV)/.installed
 	$(BIN)/smpid-mujoco simulate --scenario paper
 
-$(VENV)/.installed-plots: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[plots]'
+$(VENV)/.installed-plots: pyproject.toml $(LOCK) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet $(PIN) -e '.[plots]'
 	touch $@ $(VENV)/.installed
 
 # The paper's figures, the baselines and the voltage-limited TRMS, regenerated into results/
@@ -33,8 +36,8 @@ paper: $(VENV)/.installed-plots
 conditions: $(VENV)/.installed-plots
 	$(BIN)/python scripts/conditions.py --out results
 
-$(VENV)/.installed-study: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[plots,batch]'
+$(VENV)/.installed-study: pyproject.toml $(LOCK) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet $(PIN) -e '.[plots,batch]'
 	touch $@ $(VENV)/.installed $(VENV)/.installed-plots
 
 # The README's campaign study: the paper's law against two baselines, 3,000 runs each, into results/
@@ -48,7 +51,7 @@ study: $(VENV)/.installed-study
 
 # Lint, the wheel installed into a fresh venv and run from an empty directory, then the suite.
 test: lint $(VENV)/.installed-test
-	bash scripts/wheel_smoke.sh $(BIN)/python
+	bash scripts/wheel_smoke.sh $(BIN)/python $(LOCK)
 	$(BIN)/python -m pytest
 
 lint: $(VENV)/.installed-test
@@ -58,6 +61,14 @@ lint: $(VENV)/.installed-test
 # Break one line at a time in the modules that produce reported numbers; each break must turn the suite red
 mutants: $(VENV)/.installed-test
 	$(BIN)/python scripts/mutants.py
+
+# Refresh the lock on purpose: the test extra resolved today in a fresh venv, frozen into constraints.txt
+lock:
+	rm -rf .lock-venv && $(PYTHON) -m venv .lock-venv
+	.lock-venv/bin/python -m pip install --quiet --upgrade pip
+	.lock-venv/bin/python -m pip install --quiet -e '.[test]'
+	{ sed -n '1,3p' constraints.txt; .lock-venv/bin/python -m pip freeze --exclude-editable | grep -v '^-e'; } > constraints.new
+	mv constraints.new constraints.txt && rm -rf .lock-venv
 
 clean:
 	rm -rf $(VENV) .pytest_cache build *.egg-info

@@ -4,11 +4,12 @@
 set -euo pipefail
 python=${1:-python3}
 here=$(cd "$(dirname "$0")/.." && pwd)
+lock=${2:+$(cd "$(dirname "$2")" && pwd)/$(basename "$2")}  # the constraints file, if any (make test's lock)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT INT TERM HUP
 "$python" -m pip wheel --quiet --no-deps --wheel-dir "$work/dist" "$here" 2>&1 | { grep -v "^WARNING: Location" || true; }
 "$python" -m venv "$work/venv"
-"$work/venv/bin/python" -m pip install --quiet "$work"/dist/*.whl 2>&1 | { grep -v "^WARNING: Location" || true; }
+"$work/venv/bin/python" -m pip install --quiet ${lock:+-c "$lock"} "$work"/dist/*.whl 2>&1 | { grep -v "^WARNING: Location" || true; }
 mkdir "$work/run" && cd "$work/run"
 "$work/venv/bin/smpid-mujoco" simulate --duration 0.5 --out run.npz --rrd run.rrd > simulate.txt
 "$work/venv/bin/smpid-mujoco" simulate --scenario trms-rotor --duration 0.5 > trms_rotor.txt

@@ -371,7 +371,7 @@ def cmd_compare(args) -> int:
 
     profiles = _profiles_and_tolerance(args, PROFILES)
     if args.models is not None:
-        return _compare_models(args, compare_models, profiles)
+        return _compare_models(args, compare_models, read_measured, profiles)
     plants = None if args.plants is None else tuple(p.strip() for p in args.plants.split(",") if p.strip())
     for p in plants or ():
         if p not in PLANTS:
@@ -423,17 +423,23 @@ def _profiles_and_tolerance(args, allowed: tuple[str, ...]) -> tuple[str, ...]:
     return profiles
 
 
-def _compare_models(args, compare_models, profiles: tuple[str, ...]) -> int:
+def _compare_models(args, compare_models, read_measured, profiles: tuple[str, ...]) -> int:
     models = tuple(m.strip() for m in args.models.split(",") if m.strip())
     # a comparison of models fixes the plant (analytic), the actuation (rotor) and the model per trace
-    for option in ("inputs", "measured", "model", "actuation"):
+    for option in ("model", "actuation"):
         if getattr(args, option) is not None:
             raise InputError(f"--{option}", "goes with a comparison of plants, not of models (--models)")
     overrides = [parse_assignment(a) for a in args.set]
     if args.duration is not None:
         overrides.append({"run": {"duration": args.duration}})
     scenario = load(args.scenario, overrides)
-    outs = _outputs(args, (("report", "--report"), ("rrd", "--rrd")), [("--scenario", _scenario_file(args.scenario))])
+    inputs = read_inputs(args.inputs) if args.inputs else None
+    measured = read_measured(args.measured) if args.measured else None
+    outs = _outputs(
+        args,
+        (("report", "--report"), ("rrd", "--rrd")),
+        [("--inputs", args.inputs), ("--measured", args.measured), ("--scenario", _scenario_file(args.scenario))],
+    )
     plants = ("analytic",) if args.plants is None else tuple(p.strip() for p in args.plants.split(",") if p.strip())
     for p in plants:
         if p not in PLANTS:
@@ -445,6 +451,8 @@ def _compare_models(args, compare_models, profiles: tuple[str, ...]) -> int:
         closed_loop=not args.no_closed_loop,
         tolerance=args.tolerance,
         plants=plants,
+        inputs=inputs,
+        measured=measured,
     )
     return _report_comparison(args, outs, result, scenario, "model")
 

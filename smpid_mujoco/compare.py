@@ -162,8 +162,13 @@ def compare_models(
     closed_loop: bool = True,
     tolerance: float = 1e-3,
     plants: tuple[str, ...] = ("analytic",),
+    inputs: InputSequence | None = None,
+    measured: Trace | None = None,
 ) -> Comparison:
     """The same voltages (and the same closed loop) through several models' forms, every pair measured.
+
+    ``inputs``: the user's own voltages (rotor actuation: volts), run through every form as the profiles
+    are; ``measured``: the machine's trace of that run (else of the closed loop), compared with each form.
 
     Each model starts at its own rest with its rotors off; pitch is measured from that rest (the project's
     convention), so the traces are comparable although the machines hang at different angles. With one
@@ -193,28 +198,41 @@ def compare_models(
     # open loop nothing holds yaw (the standard model's cross-reaction turns it by several radians in 10 s):
     # the widest angle bound lets every profile run its full length
     base = {"initial": to_dict(InitialState(yaw=0.0, pitch=0.0)), "run": {"max_abs_angle": 1e3}}
-    cases = []
-    for name in profiles:
-        inputs = model_profile(name, scenario)
-        traces = [
-            _trace(
-                label(m, kind),
-                simulate(override(scenario, {**base, "plant": _model_plant(m, kind)}), inputs=inputs),
-            )
-            for m, kind in forms
-        ]
-        cases.append(Case(name, traces))
+
+    def open_loop(name: str, seq: InputSequence) -> Case:
+        runs = [simulate(override(scenario, {**base, "plant": _model_plant(m, kind)}), inputs=seq) for m, kind in forms]
+        return Case(name, [_trace(label(m, kind), tr) for (m, kind), tr in zip(forms, runs)])
+
+    cases = [open_loop(name, model_profile(name, scenario)) for name in profiles]
+    if inputs is not None:
+        cases.append(open_loop(f"inputs:{inputs.source}", inputs))
     if closed_loop:
         traces = [
             _trace(label(m, kind), simulate(override(scenario, {"plant": _model_plant(m, kind)}))) for m, kind in forms
         ]
         cases.append(Case(f"closed-loop:{scenario.name}", traces))
+    _attach_measured(cases, measured)
+    return Comparison(cases, tolerance, _pairs(cases, tolerance), "rotor")
+
+
+def _attach_measured(cases: list[Case], measured: Trace | None) -> None:
+    """The measurement joins the user's own run: their inputs, else the closed loop (the last case)."""
+    if measured is None:
+        return
+    if not cases:
+        raise InputError("--measured", "needs something to compare with: --inputs, a profile or a closed loop")
+    own = next((c for c in cases if c.name.startswith("inputs:")), cases[-1])
+    own.traces.append(measured)
+
+
+def _pairs(cases: list[Case], tolerance: float) -> list[dict]:
+    """Every pair of traces of every case, per axis: how far apart they end (:func:`deviation`)."""
     pairs = []
     for case in cases:
         for a, b in itertools.combinations(case.traces, 2):
             for axis, d in deviation(a, b, tolerance).items():
                 pairs.append({"a": a.label, "b": b.label, "profile": case.name, "axis": axis, **d})
-    return Comparison(cases, tolerance, pairs, "rotor")
+    return pairs
 
 
 def _check_forms(model: str, plants: tuple[str, ...]) -> None:
@@ -366,17 +384,8 @@ def compare(
         cases.append(run_case(f"inputs:{inputs.source}", scenario, plants, inputs, None))
     if closed_loop:
         cases.append(run_case(f"closed-loop:{scenario.name}", scenario, plants, None, None))
-    if measured is not None:
-        if not cases:
-            raise InputError("--measured", "needs something to compare with: --inputs, a profile or a closed loop")
-        # the measurement belongs to the user's own run: their inputs, else the closed loop
-        own = next((c for c in cases if c.name.startswith("inputs:")), cases[-1])
-        own.traces.append(measured)
-    pairs = []
-    for case in cases:
-        for a, b in itertools.combinations(case.traces, 2):
-            for axis, d in deviation(a, b, tolerance).items():
-                pairs.append({"a": a.label, "b": b.label, "profile": case.name, "axis": axis, **d})
+    _attach_measured(cases, measured)
+    pairs = _pairs(cases, tolerance)
     return Comparison(cases, tolerance, pairs, scenario.plant.actuation)
 
 

@@ -147,24 +147,65 @@ def test_rendering_makes_frames_or_says_what_is_missing(tmp_path):
     assert (tmp_path / "ep-000.rrd").stat().st_size > 1000  # written when the episode ended
 
 
-def test_a_frame_headless_through_egl():
-    """MUJOCO_GL=egl (read when MuJoCo makes its first context: a fresh process): a frame of the machine,
-    or the environment's error naming what is missing."""
+CHECK_IN_A_FRESH_PROCESS = """
+import sys, warnings
+for name in sys.argv[1:]:
+    __import__(name)
+import gymnasium
+import numpy as np
+from gymnasium.utils.env_checker import check_env
+warnings.simplefilter("ignore")
+for plant in ("mujoco", "analytic", "rigid"):
+    env = gymnasium.make("smpid_mujoco.envs:smpid_mujoco/TRMS-v0", plant=plant, render_mode="rgb_array",
+                         width=96, height=72)
+    check_env(env.unwrapped)
+    env.reset(seed=0)
+    level = env.render()
+    for _ in range(300):  # both motors at full voltage for 0.3 s: the beam turns and lifts
+        env.step(np.ones(2))
+    turned = env.render()
+    floor = level[-18:].reshape(-1, 3).mean(axis=0)
+    print(plant, level.shape, level.dtype, int(np.abs(level.astype(int) - turned).sum() > 0),
+          " ".join(f"{v:.0f}" for v in floor))
+"""
+
+
+@pytest.mark.parametrize("first", [[], ["pyarrow"], ["mujoco"], ["mujoco", "pyarrow"], ["rerun", "mujoco"]])
+def test_the_checker_and_frames_pass_headless_whatever_was_imported_first(first):
+    """A fresh process with no display, mujoco (or pyarrow, or rerun) imported before the environment,
+    MUJOCO_GL unset: Gymnasium's checker with its render check on every plant (the environment made by
+    Gymnasium's "module:id" form, which imports smpid_mujoco.envs itself), and lit frames that follow the beam —
+    the floor under the scene's lights is a lit blue-grey checker (RGB about 40, 60, 80), not black."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY")}
+    out = subprocess.run([sys.executable, "-c", CHECK_IN_A_FRESH_PROCESS, *first], env=env, capture_output=True,
+                         text=True, timeout=600)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = out.stdout.split("\n")
+    for plant, line in zip(("mujoco", "analytic", "rigid"), lines):
+        name, shape, dtype, moved, *floor = line.replace(", ", ",").split()
+        assert (name, shape, dtype, moved) == (plant, "(72,96,3)", "uint8", "1"), line
+        r, g, b = (float(v) for v in floor)
+        assert 15 < r < g < b < 200, line  # blue-grey, lit
+
+
+def test_without_any_opengl_the_error_says_what_to_install():
+    """MUJOCO_GL names a backend whose library is missing (or not one at all): one clear InputError."""
     code = (
-        "import numpy as np, smpid_mujoco.envs as e\n"
+        "from smpid_mujoco.envs import TRMSEnv\n"
         "from smpid_mujoco.errors import InputError\n"
         "try:\n"
-        "    env = e.TRMSEnv(plant='analytic', render_mode='rgb_array', width=80, height=60)\n"
+        "    TRMSEnv(plant='analytic', render_mode='rgb_array')\n"
         "except InputError as exc:\n"
-        "    print('missing', exc)\n"
-        "else:\n"
-        "    env.reset(seed=0)\n"
-        "    f = env.render()\n"
-        "    print('frame', f.shape, f.dtype, float(f.std()) > 1.0)\n"
+        "    print(exc)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "MUJOCO_GL": "egl"},
-                         capture_output=True, text=True, check=True).stdout  # fmt: skip
-    assert out.startswith("frame (60, 80, 3) uint8 True") or ("missing" in out and "MUJOCO_GL=egl" in out), out
+    import ctypes.util
+
+    if ctypes.util.find_library("OSMesa") is not None:
+        pytest.skip("this machine has OSMesa: MUJOCO_GL=osmesa renders")
+    env = {**os.environ, "MUJOCO_GL": "osmesa"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.startswith("render_mode: 'rgb_array' needs an OpenGL context: MUJOCO_GL=osmesa needs libOSMesa")
+    assert out.stdout.count("\n") == 1 and "libosmesa6" in out.stdout and out.stderr == "", out
 
 
 @pytest.mark.parametrize(
@@ -180,3 +221,21 @@ def test_bad_arguments_are_a_clear_error(kwargs, says):
     assert says in str(exc.value)
     with pytest.raises(InputError):
         envs.policy("nope")
+
+
+@pytest.mark.parametrize(
+    "action, says",
+    [([np.nan, 0.0], "must be finite"), ([0.0, np.inf], "must be finite"), ([0.1, 0.2, 0.3], "shape (3,)"),
+     (np.zeros((2, 2)), "shape (2, 2)"), ("ab", "2 numbers")],
+)  # fmt: skip
+def test_a_nan_or_wrong_shaped_action_is_refused_and_nothing_is_applied(action, says):
+    env = short("analytic")
+    obs, _ = env.reset(seed=0)
+    with pytest.raises(InputError) as exc:
+        env.step(action)
+    assert str(exc.value).startswith("action: ") and says in str(exc.value)
+    again, *_ = env.step(np.zeros(2))  # the refused action moved nothing: one step from the start
+    reference, _ = env.reset(seed=0)
+    assert env._n == 0 and np.array_equal(obs, reference)
+    first, *_ = env.step(np.zeros(2))
+    np.testing.assert_array_equal(again, first)

@@ -304,8 +304,11 @@ def _recording_processes(pid: int) -> list[int]:
     """The children of ``pid`` that hold the recording's temporary open (not a short-lived helper process)."""
     kids = []
     for task in os.listdir(f"/proc/{pid}/task"):
-        with open(f"/proc/{pid}/task/{task}/children") as f:
-            kids += [int(k) for k in f.read().split()]
+        try:
+            with open(f"/proc/{pid}/task/{task}/children") as f:
+                kids += [int(k) for k in f.read().split()]
+        except FileNotFoundError:  # a thread that ended meanwhile
+            continue
     found = []
     for kid in kids:
         try:

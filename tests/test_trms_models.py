@@ -342,7 +342,7 @@ def test_compare_models_runs_identical_voltages_from_each_models_rest():
         (["--models", "standard"], "--models: name two or more models, each once"),
         (["--models", "standard,standard"], "--models: name two or more models, each once"),
         (["--models", "standard,nope"], "--models: unknown model 'nope'"),
-        (["--models", "standard,rotondo2013", "--inputs", "x.csv"], "--inputs: goes with a comparison of plants"),
+        (["--models", "standard,rotondo2013", "--inputs", "x.csv"], "--inputs: no such file"),
         (["--models", "standard,rotondo2013", "--actuation", "torque"], "--actuation: goes with a comparison of"),
         (["--models", "standard,rotondo2013", "--profiles", "sine"], "--profiles: unknown profile 'sine'"),
     ],
@@ -352,6 +352,41 @@ def test_compare_models_bad_input(tmp_path, monkeypatch, args, says):
     code, out, err = run_cli("compare", *args)
     assert code == 2 and out == ""
     one_line_error(err, says)
+
+
+def test_compare_models_takes_the_users_voltages_and_the_machines_trace(tmp_path, monkeypatch):
+    """--models with --inputs and --measured: the user's voltages through every model, and the "machine"
+    (here rotondo2013's own run of those voltages, logged at 100 Hz) against each: rotondo2013 meets it to
+    within the log's linear interpolation (h^2/8 |theta''| < 1e-5 rad at h = 10 ms), tastemirov2017 does not."""
+    import numpy as np
+
+    from smpid_mujoco.compare import model_profile
+    from smpid_mujoco.config import override, to_dict
+    from smpid_mujoco.fit.excite import to_csv
+    from smpid_mujoco.loop import simulate
+    from smpid_mujoco.scenarios import load
+    from smpid_mujoco.schema import InitialState
+
+    monkeypatch.chdir(tmp_path)
+    sc = load("paper", [{"run": {"duration": 2.0, "max_abs_angle": 1e3}}])
+    seq = model_profile("steps", sc)
+    (tmp_path / "u.csv").write_text(to_csv(seq))
+    machine = simulate(override(sc, {"plant": {"kind": "analytic", "actuation": "rotor", "model": "rotondo2013"},
+                                     "initial": to_dict(InitialState(yaw=0.0, pitch=0.0))}), inputs=seq)  # fmt: skip
+    keep = np.arange(0, len(machine), 10)
+    t, yaw, pitch = (machine[k][keep].tolist() for k in ("t", "yaw", "pitch"))
+    rows = ["t,yaw,pitch"] + [f"{a!r},{b!r},{c!r}" for a, b, c in zip(t, yaw, pitch)]
+    (tmp_path / "y.csv").write_text("\n".join(rows) + "\n")
+    code, out, err = run_cli("compare", "--models", "rotondo2013,tastemirov2017", "--profiles", "none",
+                             "--no-closed-loop", "--duration", "2", "--inputs", "u.csv", "--measured", "y.csv",
+                             "--json")  # fmt: skip
+    assert code == 0, err
+    pairs = {(p["a"], p["b"], p["axis"]): p for p in json.loads(out)["pairs"]}
+    assert {p["profile"] for p in pairs.values()} == {"inputs:u.csv"}
+    for axis in ("yaw", "pitch"):
+        assert pairs["rotondo2013", "measured", axis]["max_abs"] < 1e-5
+        assert pairs["tastemirov2017", "measured", axis]["max_abs"] > 1e-3
+        assert pairs["rotondo2013", "tastemirov2017", axis]["max_abs"] > 1e-3
 
 
 def test_compare_models_reports_every_pair_and_a_diverged_model(tmp_path, monkeypatch):

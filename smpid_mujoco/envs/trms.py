@@ -146,7 +146,15 @@ class TRMSEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         s = self._run
         run, dt, n = s.run, s.run.control_period, self._n
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError("action", f"must be 2 numbers (tail, main) in [-1, 1]; got {action!r}") from None
+        if a.shape not in ((2,), (1, 2), (2, 1)):
+            raise InputError("action", f"must have shape (2,): (tail, main) in [-1, 1]; got shape {a.shape}")
+        if not np.isfinite(a).all():
+            raise InputError("action", f"must be finite: (tail, main) in [-1, 1]; got {a.ravel().tolist()}")
+        a = np.clip(a.reshape(2), -1.0, 1.0)
         u_tail, u_main = float(a[0]) * self._tail_limit, float(a[1]) * self._main_limit
         if self._delay is not None:
             u_tail, u_main = self._delay(u_tail, u_main)
@@ -242,40 +250,7 @@ def _campaign(randomize, scenario: Scenario):
 
 
 def _renderer(scenario: Scenario, width: int, height: int):
-    """A headless camera on the machine (mujoco.Renderer), or a clear InputError saying what is missing."""
-    import sys
+    """A headless camera on the machine (camera.Camera), or a clear InputError saying what is missing."""
+    from .camera import Camera
 
-    from ..sinks import display_available
-
-    if "MUJOCO_GL" not in os.environ and not display_available() and "mujoco.gl_context" not in sys.modules:
-        os.environ["MUJOCO_GL"] = "egl"  # headless first: no display, so not GLFW (read at MuJoCo's first context)
-    import mujoco
-
-    from ..recording import drawing_model
-
-    try:
-        model = drawing_model(scenario.params)
-        renderer = mujoco.Renderer(model, height=height, width=width)
-    except Exception as exc:  # noqa: BLE001 - no OpenGL context can be made: say which and why
-        backend = os.environ.get("MUJOCO_GL", "(unset: glfw, which needs a display)")  # as MuJoCo read it
-        raise InputError(
-            "render_mode",
-            f"'rgb_array' needs an OpenGL context and none could be made (MUJOCO_GL={backend}: {exc}); headless, "
-            "install EGL (libegl1 and a GPU driver) and set MUJOCO_GL=egl, or OSMesa (libosmesa6) and set "
-            "MUJOCO_GL=osmesa — or use render_mode='rerun'",
-        ) from None
-    data = mujoco.MjData(model)
-    yaw_adr = model.joint("yaw").qposadr[0]
-    pitch_adr = model.joint("pitch").qposadr[0]
-
-    class _Camera:
-        def __call__(self, yaw: float, pitch: float) -> np.ndarray:
-            data.qpos[yaw_adr], data.qpos[pitch_adr] = yaw, pitch
-            mujoco.mj_forward(model, data)
-            renderer.update_scene(data)
-            return renderer.render().copy()
-
-        def close(self):
-            renderer.close()
-
-    return _Camera()
+    return Camera(scenario.params, width, height)
