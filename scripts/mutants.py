@@ -708,6 +708,41 @@ MUTANTS = [
         "a failed MuJoCo step is ignored",
         "test_outputs_and_faults",
     ),
+    (
+        M + "controller.py",
+        "boundary_layer=phi, dead_zone=max(config.dead_zone, phi))",
+        "boundary_layer=phi, dead_zone=config.dead_zone)",
+        "the boundary-layer baseline adapts inside its layer",
+        "test_controller",
+    ),
+    (
+        M + "conditions.py",
+        "        noise_yaw, noise_pitch, _, _ = streams(c.seed)",
+        "        noise_pitch, noise_yaw, _, _ = streams(c.seed)",
+        "the two axes' noise streams swapped",
+        "test_conditions",
+    ),
+    (
+        M + "campaign/report.py",
+        'key=lambda i: (bool(data["success"][i]), -err[i], data["run"][i])',
+        'key=lambda i: (bool(data["success"][i]), err[i], data["run"][i])',
+        "campaign: the worst runs in reverse order",
+        "test_campaign",
+    ),
+    (
+        M + "fit/solve.py",
+        "corr = cov / np.outer(sd, sd)",
+        "corr = cov / np.outer(sd, sd[::-1])",
+        "fit: the correlation normalised by the reversed vector",
+        "test_fit",
+    ),
+    (
+        M + "envs/trms.py",
+        "obs = np.array([*seen, ry, rp, ry_d, rp_d, ry_dd",
+        "obs = np.array([*seen, ry, rp, rp_d, ry_d, ry_dd",
+        "environment: the two reference rates swapped in the observation",
+        "test_envs",
+    ),
 ]
 
 

@@ -346,3 +346,19 @@ def test_a_draw_the_plant_refuses_is_a_refused_run_not_a_failed_campaign(tmp_pat
         else:
             assert r["diverged_reason"] == "" and r["steps"] == 2000
     assert result.summary[0]["refused"] == len(refused)
+
+
+def test_the_worst_runs_are_failures_first_then_the_largest_error():
+    """worst_runs: every failure before every success, failures and successes each by falling error (a run
+    that never settled, error None, is the worst), ties by run number."""
+    import pyarrow as pa
+
+    from smpid_mujoco.campaign.report import worst_runs
+
+    table = pa.table({
+        "run": [0, 1, 2, 3, 4, 5, 6],
+        "success": [True, False, True, False, False, True, True],
+        "max_error_after_settle": [0.001, 0.3, 0.004, None, 0.3, 0.002, 0.004],
+    })  # fmt: skip
+    assert worst_runs(table, 7) == [3, 1, 4, 2, 6, 5, 0]
+    assert worst_runs(table, 2) == [3, 1]

@@ -59,6 +59,12 @@ def test_noise_is_seeded_the_same_on_every_plant_and_has_its_standard_deviation(
     only_pitch = _run("sensors.noise_pitch=0.001", "sensors.seed=7")
     assert np.array_equal(only_pitch["yaw_meas"], only_pitch["yaw"])
     assert np.max(np.abs((only_pitch["pitch_meas"] - only_pitch["pitch"]) - (a["pitch_meas"] - a["pitch"]))) < 1e-15
+    # each axis has the stream the docs give it (conditions.py: SeedSequence(seed).spawn(4), yaw's first), so a
+    # user can regenerate the noise of a run: yaw's samples are sigma times stream 0's normals, pitch's stream 1's
+    children = np.random.SeedSequence(7).spawn(4)
+    for axis, sigma, child in (("yaw", 0.002, children[0]), ("pitch", 0.001, children[1])):
+        documented = sigma * np.random.Generator(np.random.PCG64(child)).standard_normal(len(a))
+        assert np.max(np.abs(a[f"{axis}_meas"] - a[axis] - documented)) < 1e-15, axis
 
 
 # ---- rate estimators on signals with known derivatives ----

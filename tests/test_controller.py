@@ -107,3 +107,25 @@ def test_boundary_layer_ends_chattering_on_the_second_order_plant():
         assert flips(plain, u) > 1000  # sgn(s) sampled at 1 ms: a switch every few samples
         assert flips(smooth, u) <= 10  # inside the layer u is continuous: only g's own zero crossings
         assert np.abs(smooth[f"s_{axis}"][last]).max() < 0.5
+
+
+def test_the_boundary_layer_baseline_does_not_adapt_inside_its_layer():
+    """The boundary-layer baseline (phi = 0.1 rad/s): inside |s| < phi its switching term is s/phi and its
+    gains stay where they are; outside, they move by dt gamma s e (the Lyapunov sign) and the switch is +-1."""
+    from smpid_mujoco.controller import make_axis_controller
+    from smpid_mujoco.schema import AxisControllerConfig
+
+    c = AxisControllerConfig(lam=2.0, gamma_p=3.0, gamma_d=5.0, gamma_i=7.0, boundary_layer=0.1)
+    dt = 1e-3
+    inside = make_axis_controller("boundary-layer", c, dt)
+    u = inside.output(0.01, 0.0, 0.0, 0.0, 0.0)  # e1 = 0.01, e2 = 0, E = 0: s = 2 lam e1 = 0.04 < phi
+    assert inside.s == pytest.approx(0.04, rel=1e-12)
+    gains = (inside.kp, inside.kd, inside.ki)
+    u_r = c.lam**2 * 0.01 + (c.k + c.rho + c.lm) * 0.04 / 0.1  # the saturated switch is s / phi
+    assert u == pytest.approx(c.kp0 * 0.01 + u_r, rel=1e-12)
+    inside.update()
+    assert (inside.kp, inside.kd, inside.ki) == gains
+    outside = make_axis_controller("boundary-layer", c, dt)
+    outside.output(0.2, 0.0, 0.0, 0.0, 0.0)  # s = 0.8 > phi
+    outside.update()
+    assert outside.kp == pytest.approx(c.kp0 + dt * c.gamma_p * 0.8 * 0.2, rel=1e-12)

@@ -239,3 +239,24 @@ def test_a_nan_or_wrong_shaped_action_is_refused_and_nothing_is_applied(action, 
     assert env._n == 0 and np.array_equal(obs, reference)
     first, *_ = env.step(np.zeros(2))
     np.testing.assert_array_equal(again, first)
+
+
+def test_each_reference_rate_in_the_observation_is_the_derivative_of_its_reference():
+    """Yaw follows a sine, pitch a slower sine of another amplitude: each observed reference rate is the
+    time derivative of that axis's observed reference (central differences, O(h^2) = 1e-7 here), and
+    each acceleration the derivative of its rate."""
+    sets = {"reference": {"yaw": {"waveform": "sine", "amplitude": 0.2, "period": 2.0},
+                          "pitch": {"waveform": "sine", "amplitude": 0.1, "period": 5.0, "offset": 0.1}},
+            "run": {"duration": 1.0}}  # fmt: skip
+    env = envs.TRMSEnv(plant="analytic", scenario=override(envs.TRMSEnv(plant="analytic").scenario, sets))
+    names = env.observation_names
+    obs = [env.reset(seed=0)[0]]
+    for _ in range(400):
+        obs.append(env.step(np.zeros(2))[0])
+    o = np.array(obs)
+    h = env.scenario.run.control_period
+    for axis, amplitude, period in (("yaw", 0.2, 2.0), ("pitch", 0.1, 5.0)):
+        ref, rate, acc = (o[:, names.index(f"{axis}_ref{k}")] for k in ("", "_rate", "_acc"))
+        np.testing.assert_allclose((ref[2:] - ref[:-2]) / (2 * h), rate[1:-1], atol=1e-6, err_msg=axis)
+        np.testing.assert_allclose((rate[2:] - rate[:-2]) / (2 * h), acc[1:-1], atol=1e-4, err_msg=axis)
+        assert np.max(np.abs(rate)) == pytest.approx(2 * np.pi / period * amplitude, rel=1e-3)

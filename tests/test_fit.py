@@ -141,3 +141,18 @@ def test_a_bad_request_is_exit_2_with_one_line_and_no_file(files, extra, says):
     assert code == 2
     one_line_error(err, says)
     assert not (files / "fitted.toml").exists() and not (files / "fit.md").exists() and not (files / "fit.png").exists()
+
+
+def test_the_estimates_correlation_is_minus_the_cosine_between_their_sensitivities():
+    """For two parameters of sensitivities u, v (the Jacobian's columns) the estimates' covariance is
+    s^2 (J^T J)^-1, whose off-diagonal is -u.v / det: their correlation is -cos(angle(u, v)), whatever
+    the columns' scales (so very different scales are used here), and each one's with itself is 1."""
+    rng = np.random.default_rng(1)
+    u = rng.normal(size=300)
+    w = rng.normal(size=300)
+    v = 0.6 * u / np.linalg.norm(u) + 0.8 * w / np.linalg.norm(w)
+    J = np.column_stack([1e3 * u, 1e-2 * v])
+    _, corr = statistics(rng.normal(0, 1e-3, 300), J, np.ones(2))
+    cos = (u @ v) / (np.linalg.norm(u) * np.linalg.norm(v))
+    np.testing.assert_allclose(np.diag(corr), 1.0, rtol=1e-12)
+    np.testing.assert_allclose([corr[0, 1], corr[1, 0]], -cos, rtol=1e-9)
