@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 LOCK   ?= constraints.txt
 PIN    := $(if $(LOCK),-c $(LOCK))
 
-.PHONY: demo test paper conditions study lint mutants lock clean
+.PHONY: demo test paper conditions study fit-coverage lint mutants lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -48,6 +48,10 @@ study: $(VENV)/.installed-study
 	mkdir -p results/study
 	for c in robustness published_models; do cp results/$$c/summary.md results/study/$$c.md; \
 		cp results/$$c/summary.png results/study/$$c.png; done
+
+# How often fit's 95 % intervals hold a known truth, both plants, ten noise seeds: results/fit_coverage.md
+fit-coverage: $(VENV)/.installed-test
+	$(BIN)/python scripts/fit_coverage.py --out results
 
 # Lint, the wheel installed into a fresh venv and run from an empty directory, then the suite.
 test: lint $(VENV)/.installed-test

@@ -27,6 +27,7 @@ grep -q "needs the fit extra" fit.txt
 import smpid_mujoco as sm
 tr = sm.simulate(sm.load_scenario('paper', overrides={'run.duration': 0.5}))
 assert len(tr) == 500 and tr.diverged is None, tr.diverged
+assert sm.load_campaign('robustness').runs == 3000  # the README's studies ship with the package, by name
 "
 "$work/venv/bin/rerun" rrd verify run.rrd > /dev/null 2>&1
 test "$(ls -A)" = "$(printf 'compare.txt\nexcite.txt\nfit.txt\nlab.txt\nmodels.txt\nrun.npz\nrun.rrd\nsimulate.txt\nsweep\nsweep.toml\nsweep.txt\ntrms_rotor.txt\nu.csv')"

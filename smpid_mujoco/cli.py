@@ -173,7 +173,11 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true", help="print JSON (RFC 8259) instead of the table")
 
     w = sub.add_parser("sweep", help="a campaign: many runs under drawn uncertainty, crossed with a grid")
-    w.add_argument("campaign", metavar="CAMPAIGN.toml", help="the campaign file (README, 'Campaigns')")
+    w.add_argument(
+        "campaign",
+        metavar="CAMPAIGN.toml",
+        help="the campaign file, or a shipped one by name: robustness, published-models",
+    )
     w.add_argument("--out", required=True, metavar="DIR", help="the directory of its results (resumed if it exists)")
     w.add_argument(
         "--engine", default="local", help="local (a process per core, default), batch (lanes in lockstep), serial, dask"
@@ -212,8 +216,19 @@ def build_parser() -> argparse.ArgumentParser:
         "--scenario", default="paper-rotor", metavar="NAME|FILE.toml", help="the base scenario (default: paper-rotor)"
     )
     f.add_argument("--max-iterations", type=int, default=50, metavar="N", help="solver iterations (default 50)")
+    f.add_argument(
+        "--starts", type=int, default=3, metavar="N", help="starts at most, when a fit is not adequate (default 3)"
+    )
+    f.add_argument(
+        "--friction",
+        default="auto",
+        choices=("auto", "sign", "smooth", "none"),
+        help="Coulomb friction during the fit (auto: smooth in place of sgn on the analytic plant; docs/fit.md)",
+    )
     f.add_argument("--out", required=True, metavar="FITTED.toml", help="the fitted scenario")
     f.add_argument("--report", metavar="FIT.md", help="the fit's report (its figure beside it, .png)")
+    f.add_argument("--json", action="store_true", help="print the verdict, values and intervals as JSON")
+    f.add_argument("--quiet", action="store_true", help="no progress bar")
 
     e = sub.add_parser("excite", help="write an excitation for identification (the voltages to run on the machine)")
     e.add_argument("--out", required=True, metavar="U.csv", help="the inputs file (t,u_main,u_tail)")
@@ -268,6 +283,17 @@ def _scenario_from_args(args):
     return load(args.scenario, overrides)
 
 
+def _read_by(spec: str, scenario=None) -> list[tuple[str, str | None]]:
+    """Every file a run reads for its scenario — the scenario file and its reference CSVs — by option:
+    no output may name one of them."""
+    files = [("--scenario", _scenario_file(spec))]
+    if scenario is not None:
+        for axis in ("yaw", "pitch"):
+            ref = getattr(scenario.reference, axis)
+            files.append((f"reference.{axis}.file", ref.file or None))
+    return files
+
+
 def _scenario_file(spec: str) -> str | None:
     return spec if Path(spec).is_file() else None
 
@@ -285,7 +311,7 @@ def cmd_simulate(args) -> int:
     outs = _outputs(
         args,
         (("out", "--out"), ("csv", "--csv"), ("rrd", "--rrd")),
-        [("--inputs", args.inputs), ("--scenario", _scenario_file(args.scenario))],
+        [("--inputs", args.inputs), *_read_by(args.scenario, scenario)],
     )
     recorder = None
     if recording:
@@ -386,7 +412,7 @@ def cmd_compare(args) -> int:
     outs = _outputs(
         args,
         (("report", "--report"), ("rrd", "--rrd")),
-        [("--inputs", args.inputs), ("--measured", args.measured), ("--scenario", _scenario_file(args.scenario))],
+        [("--inputs", args.inputs), ("--measured", args.measured), *_read_by(args.scenario, scenario)],
     )
     result = compare(
         scenario,
@@ -438,7 +464,7 @@ def _compare_models(args, compare_models, read_measured, profiles: tuple[str, ..
     outs = _outputs(
         args,
         (("report", "--report"), ("rrd", "--rrd")),
-        [("--inputs", args.inputs), ("--measured", args.measured), ("--scenario", _scenario_file(args.scenario))],
+        [("--inputs", args.inputs), ("--measured", args.measured), *_read_by(args.scenario, scenario)],
     )
     plants = ("analytic",) if args.plants is None else tuple(p.strip() for p in args.plants.split(",") if p.strip())
     for p in plants:
@@ -495,7 +521,8 @@ def cmd_sweep(args) -> int:
                 f"{e['label']}: {e['successes']}/{e['runs']} succeeded, {100 * e['success_rate']:.1f} % "
                 f"(95 % CI {100 * lo:.1f}-{100 * hi:.1f}), {e['diverged']} diverged, {e['refused']} refused"
             )
-        print(f"results in {result.out}: cases.parquet, summary.md, summary.png, worst.rrd")
+        written = [n for n in ("cases.parquet", "summary.md", "summary.png", "worst.rrd") if (result.out / n).exists()]
+        print(f"results in {result.out}: {', '.join(written)}")
     return 0
 
 
@@ -512,37 +539,56 @@ def cmd_fit(args) -> int:
     files = [("--inputs", u) for u in args.inputs] + [("--measured", y) for y in args.measured]
     if args.validate:
         files += [("--validate", v) for v in args.validate]
+    files += [("--bounds", args.bounds), *_read_by(args.scenario, load(args.scenario))]
     names = [("out", "--out"), ("report", "--report")]
     outs = _outputs(args, tuple(names), files)
     if "report" in outs:
         outs["figure"] = Output(str(Path(args.report).with_suffix(".png")), "--report (its figure)")
         check_distinct(list(outs.values()), files)
-    result = fit(
-        pairs,
-        model=args.model,
-        plant=args.plant,
-        params=args.params,
-        bounds=args.bounds,
-        validate=tuple(args.validate) if args.validate else None,
-        scenario=args.scenario,
-        max_iterations=args.max_iterations,
-    )
+    from tqdm import tqdm
+
+    quiet = True if args.quiet or args.json else None  # None: a bar only on a terminal
+    with tqdm(unit="run", desc="fit", file=sys.stderr, disable=quiet, dynamic_ncols=True) as bar:
+        result = fit(
+            pairs,
+            model=args.model,
+            plant=args.plant,
+            params=args.params,
+            bounds=args.bounds,
+            validate=tuple(args.validate) if args.validate else None,
+            scenario=args.scenario,
+            max_iterations=args.max_iterations,
+            starts=args.starts,
+            friction=args.friction,
+            progress=lambda n: bar.update(n - bar.n),
+        )
     p, f = result.problem, result.fit
     toml = fitted_scenario_toml(p, f, args.plant)
     if "report" in outs:  # everything made first, then written: no half of a fit's files
         held = [result.validation["experiment"]] if result.validation else []
         png = figure(p, f, p.experiments + held)
-        text = markdown(p, f, result.before, result.after, result.validation, Path(outs["figure"].path).name)
+        text = markdown(result, Path(outs["figure"].path).name)
         outs["figure"].write(lambda fh: fh.write(png), binary=True)
         outs["report"].write_text(text)
     outs["out"].write_text(toml)
-    for n, x0, x, h in zip(p.names, p.start, f.x, f.interval):
-        print(f"{n:>12} {x0:12.6g} -> {x:12.6g}  +- {h:.3g} (95 %)")
-    for b, a in zip(result.before, result.after):
+    if args.json:
+        _print_json(result.to_json())
+    else:
+        for n, x0, x, h in zip(p.names, p.start, f.x, f.interval):
+            bound = "  (at a bound)" if result.at_bound(n) else ""
+            print(f"{n:>12} {x0:14.8g} -> {x:14.8g}  +- {h:.3g} (95 %){bound}")
+        for b, a in zip(result.before, result.after):
+            print(
+                f"{b['experiment']}: rms yaw {b['yaw']:.4g} -> {a['yaw']:.4g} rad, "
+                f"pitch {b['pitch']:.4g} -> {a['pitch']:.4g} rad"
+            )
+        noise = result.judged["noise_rms"]
         print(
-            f"{b['experiment']}: rms yaw {b['yaw']:.3g} -> {a['yaw']:.3g} rad, "
-            f"pitch {b['pitch']:.3g} -> {a['pitch']:.3g} rad"
+            f"converged: {'yes' if result.converged else 'no'}; adequate: {'yes' if result.adequate else 'no'} "
+            f"(noise estimated {noise['yaw']:.3g} rad yaw, {noise['pitch']:.3g} rad pitch)"
         )
+    for w in result.judged["warnings"]:
+        print(f"{PROG}: warning: {w}", file=sys.stderr)
     for a, b, r in correlated_pairs(p.names, f.correlation):
         print(
             f"{PROG}: warning: {a} and {b} are correlated (r = {r:+.3f}): the data cannot tell them apart",
@@ -554,8 +600,9 @@ def cmd_fit(args) -> int:
 def cmd_excite(args) -> int:
     from .fit.excite import design, to_csv
 
-    outs = _outputs(args, (("out", "--out"),), [])
-    scenario = load(args.scenario, [{"plant": {"model": args.model, "kind": "analytic"}}])
+    # an excitation is motor voltages: the model is run in rotor actuation whatever the base scenario's is
+    scenario = load(args.scenario, [{"plant": {"model": args.model, "kind": "analytic", "actuation": "rotor"}}])
+    outs = _outputs(args, (("out", "--out"),), _read_by(args.scenario, scenario))
     seq = design(
         scenario,
         args.duration,

@@ -50,12 +50,10 @@ def setting(
 def bounds_text(meta: dict) -> str:
     """The allowed range of a number as text, e.g. '> 0 and <= 3600'."""
     parts = []
-    if meta.get("gt") is not None:
-        parts.append(f"> {meta['gt']:g}")
-    if meta.get("ge") is not None:
-        parts.append(f">= {meta['ge']:g}")
-    if meta.get("le") is not None:
-        parts.append(f"<= {meta['le']:g}")
+    for key, op in (("gt", ">"), ("ge", ">="), ("le", "<=")):
+        b = meta.get(key)
+        if b is not None:  # a whole-number bound as the whole number it is (2**63 - 1, not 9.22337e+18)
+            parts.append(f"{op} {b}" if isinstance(b, int) else f"{op} {b:g}")
     return " and ".join(parts)
 
 
@@ -172,9 +170,14 @@ def _number(value: Any, path: str, meta: dict) -> float:
 
 
 def _integer(value: Any, path: str, meta: dict) -> int:
+    """A whole number within its bounds, compared exactly (a double cannot hold 2**63 - 1) and said as one."""
     if isinstance(value, bool) or not isinstance(value, int):
         raise InputError(path, f"must be a whole number, got {shown(value)}")
-    _number(value, path, meta)
+    gt, ge, le = meta.get("gt"), meta.get("ge"), meta.get("le")
+    outside = (gt is not None and not value > gt) or (ge is not None and not value >= ge)
+    if outside or (le is not None and not value <= le):
+        unit = f" {meta['unit']}" if meta.get("unit") else ""
+        raise InputError(path, f"must be a whole number {bounds_text(meta)}{unit}, got {value}")
     return value
 
 

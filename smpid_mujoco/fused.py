@@ -69,7 +69,7 @@ def _axis_constants(c: SlidingModePID) -> tuple:
 
 def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     """loop._loop for the fused case (module docstring): the same rows, the same divergence records."""
-    from .loop import _failure, _left_bounds
+    from .loop import _failure, _left_bounds, _not_finite
 
     dt = run.control_period
     max_angle, max_rate = run.max_abs_angle, run.max_abs_rate
@@ -115,7 +115,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     d_yaw, d_pitch = p._d_yaw, p._d_pitch
     tau1, tau2, yaw_acc = p._tau1, p._tau2, p._yaw_acc
     half = 0.5 * dt
-    step, sqrt, cos = mujoco.mj_step, math.sqrt, math.cos
+    step, sqrt, cos, isfinite = mujoco.mj_step, math.sqrt, math.cos, math.isfinite
     warnings = mujoco_plant._WARNINGS
     fail = (PlantFailure, ArithmeticError, ValueError)
     seen = p._seen
@@ -170,6 +170,10 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
         v_pitch = (p_kp * e1 + p_kd * e2 + p_ki * p_E) + (
             rp_dd + 2.0 * p_lam * e2 + p_lam2 * e1 + (p_ksum + p_lm) * switch
         )
+        if not isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state is no longer a number
+            diverged = _not_finite(t, n, v_yaw, v_pitch)
+            p._seen = (q, v)
+            break
         if rotor:  # RotorActuation.apply: pitch first, then yaw
             u_main = main_rotor_for_moment(params, ip * v_pitch) / main_gain
             sat_main = not (-u_max <= u_main <= u_max)

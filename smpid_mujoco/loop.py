@@ -188,6 +188,13 @@ def validate(scenario: Scenario, inputs: InputSequence | None = None) -> Scenari
     if not isinstance(scenario, Scenario):
         raise InputError("scenario", f"must be a Scenario (see load_scenario), got {type(scenario).__name__}")
     checked = from_dict(Scenario, to_dict(scenario))
+    run, initial = checked.run, checked.initial
+    for name, bound, key in (("yaw", run.max_abs_angle, "max_abs_angle"), ("pitch", run.max_abs_angle, "max_abs_angle"),
+                             ("yaw_rate", run.max_abs_rate, "max_abs_rate"),
+                             ("pitch_rate", run.max_abs_rate, "max_abs_rate")):  # fmt: skip
+        v = getattr(initial, name)
+        if not abs(v) <= bound:  # the run would end at t = 0: say so before it starts
+            raise InputError(f"initial.{name}", f"= {v:g} is outside the run's bound run.{key} = {bound:g}")
     if inputs is not None:
         if not isinstance(inputs, InputSequence):
             raise InputError("inputs", f"must be an InputSequence or a CSV path, got {type(inputs).__name__}")
@@ -225,6 +232,11 @@ def _failure(t: float, n: int, reason: str, state=None) -> dict:
     return {"time": t, "step": n, "reason": reason, "state": state}
 
 
+def _not_finite(t: float, n: int, v_yaw: float, v_pitch: float) -> dict:
+    """The divergence record of a controller whose output (and so its state) is no longer a number."""
+    return _failure(t, n, f"the controller's output is not finite at t = {t:.6g} s (yaw {v_yaw}, pitch {v_pitch})")
+
+
 def _left_bounds(run, t: float, n: int, yaw: float, pitch: float, yaw_rate: float, pitch_rate: float) -> dict:
     """The divergence record of a state that left the run's bounds at step n (every loop's, and each lane's)."""
     state = dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), (yaw, pitch, yaw_rate, pitch_rate)))
@@ -238,6 +250,7 @@ def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     """
     sensors, delay, disturbance = conditions
     ideal = sensors is None and delay is None and disturbance is None
+    closed = policy.mode == "closed-loop"  # a controller's outputs, checked finite (a replay has none)
     dt = run.control_period
     max_angle, max_rate = run.max_abs_angle, run.max_abs_rate
     record, pack = rows.buffer.extend, rows.pack
@@ -263,12 +276,18 @@ def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
         if ideal:  # the common case: the controller sees the true state at once, nothing pushes the plant
             out = policy(t, yaw, pitch, yaw_rate, pitch_rate, ry, ry_d, ry_dd, rp, rp_d, rp_dd)
             u_tail, u_main = out[0], out[1]
+            if closed and not math.isfinite(out[2] + out[3]):
+                diverged = _not_finite(t, n, out[2], out[3])
+                break
         else:
             seen = (yaw, pitch, yaw_rate, pitch_rate)
             if sensors is not None:  # what the controller sees (conditions.Sensors)
                 seen = sensors.measure(n, yaw, pitch, yaw_rate, pitch_rate)
             out = policy(t, *seen, ry, ry_d, ry_dd, rp, rp_d, rp_dd)
             u_tail, u_main = out[0], out[1]
+            if closed and not math.isfinite(out[2] + out[3]):
+                diverged = _not_finite(t, n, out[2], out[3])
+                break
             if delay is not None:
                 u_tail, u_main = delay(u_tail, u_main)
             moments = (0.0, 0.0)
@@ -314,6 +333,12 @@ def simulate(
     """
     if isinstance(inputs, str | os.PathLike):
         inputs = read_inputs(inputs)
+    if recorder is not None and not all(hasattr(recorder, a) for a in ("start", "chunk", "finish", "chunk_steps")):
+        raise InputError(
+            "recorder",
+            f"must be a Recorder (start, chunk, finish, chunk_steps: recording.RerunRecorder) or None; "
+            f"got {type(recorder).__name__} (to write a .rrd file: smpid-mujoco simulate --rrd FILE)",
+        )
     validate(scenario, inputs)
     plant = plant if plant is not None else make_plant(scenario)
     run = scenario.run

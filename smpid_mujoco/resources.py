@@ -28,3 +28,13 @@ def scenario_files() -> dict[str, Traversable]:
         for f in sorted(folder.iterdir(), key=lambda f: f.name)
         if f.name.endswith(".toml")
     }
+
+
+def campaign_files() -> dict[str, Traversable]:
+    """The campaigns of ``campaigns/`` (the README's studies), by name (the file's stem, '_' read as '-')."""
+    folder = _DATA / "campaigns"
+    return {
+        f.name[: -len(".toml")].replace("_", "-"): f
+        for f in sorted(folder.iterdir(), key=lambda f: f.name)
+        if f.name.endswith(".toml")
+    }

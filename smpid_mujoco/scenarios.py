@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import os
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -102,11 +103,24 @@ def _changes(spec: str, option: str) -> tuple[dict, str]:
             raise InputError(option, f"no such file: {spec}") from None
         except OSError as exc:
             raise InputError(option, f"cannot read {spec}: {exc.strerror or exc}") from None
-        return read_toml(data, spec, option), path.stem
+        return _files_beside(read_toml(data, spec, option), path.parent), path.stem
     raise InputError(
         option,
         f"unknown scenario {spec!r}; built-ins: {', '.join(builtin_names())} (or a path to a .toml file)",
     )
+
+
+def _files_beside(data: dict, folder: Path) -> dict:
+    """A scenario file's own file names (``reference.*.file``) read relative to the scenario file, as a
+    campaign's ``base`` is relative to the campaign file, not to the working directory."""
+    ref = data.get("reference")
+    if isinstance(ref, dict):
+        for axis in ref.values():
+            if isinstance(axis, dict) and isinstance(axis.get("file"), str) and axis["file"]:
+                f = Path(axis["file"])
+                if not f.is_absolute():
+                    axis["file"] = str(folder / f)
+    return data
 
 
 def load(spec: str, overrides: list[dict] = (), *, option: str = "--scenario") -> Scenario:
@@ -127,6 +141,15 @@ def scenario_data(spec: str, overrides: list[dict] = (), *, option: str = "--sce
         raise InputError(option, "the scenario is nested too deeply") from None
 
 
+def _plain(value):
+    """numpy scalars and arrays as the Python numbers and lists they hold (a value from a computation)."""
+    if hasattr(value, "tolist") and type(value).__module__ == "numpy":
+        return value.tolist()
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
 def load_scenario(name_or_path: str = "paper", overrides: dict[str, Any] | None = None) -> Scenario:
     """The public entry: a built-in or a TOML file, with ``{"section.field": value}`` overrides.
 
@@ -136,8 +159,17 @@ def load_scenario(name_or_path: str = "paper", overrides: dict[str, Any] | None 
     Values are Python values (numbers, strings, booleans, lists); a key names one
     field by its dotted path, as ``--set`` does. Raises InputError on any bad value.
     """
+    if isinstance(name_or_path, os.PathLike):
+        name_or_path = os.fspath(name_or_path)
+    if not isinstance(name_or_path, str):
+        raise InputError(
+            "name_or_path", f"must be a built-in name or a path to a .toml file; got {type(name_or_path).__name__}"
+        )
+    if overrides is not None and not isinstance(overrides, dict):
+        raise InputError("overrides", f"must be a dict of dotted field names to values; got {type(overrides).__name__}")
     nested = []
     for key, value in (overrides or {}).items():
+        value = _plain(value)
         if not isinstance(key, str):
             raise InputError("overrides", f"keys must be dotted field names, got {key!r}")
         node = parse_assignment(f"{key}=0")  # the same key rules as --set

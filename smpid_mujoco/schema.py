@@ -407,6 +407,15 @@ class Scenario:
     def check(self, where: str) -> None:
         """Rules across tables."""
         p = self.params
+        nyquist = 0.5 / self.run.control_period
+        for axis in ("yaw", "pitch"):
+            d = getattr(self.disturbance, axis)
+            if d.sine_amplitude and not d.sine_frequency < nyquist:  # sampled once per control period
+                raise InputError(
+                    f"disturbance.{axis}.sine_frequency",
+                    f"= {d.sine_frequency:g} Hz is not below the control rate's Nyquist frequency {nyquist:g} Hz "
+                    "(the moment is held over each control period: above it the sine vanishes or aliases)",
+                )
         if self.plant.model != "standard":
             self._check_identified_model()
             return

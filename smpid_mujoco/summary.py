@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from .errors import InputError
 from .trajectory import Trajectory
 
 AXES = (("yaw", "u_tail"), ("pitch", "u_main"))
@@ -88,6 +89,10 @@ def summary(tr: Trajectory) -> dict[str, dict]:
     A diverged run's rows may hold huge values; numpy's overflow warnings are kept off
     stderr (the result is then inf or NaN, which JSON output shows as null).
     """
+    from .trajectory import Trajectory
+
+    if not isinstance(tr, Trajectory):
+        raise InputError("trajectory", f"must be a Trajectory (what simulate returns); got {type(tr).__name__}")
     with np.errstate(all="ignore"):
         return {axis: axis_metrics(tr, axis, control) for axis, control in AXES}
 

@@ -48,6 +48,15 @@ def _nothing_written(d):
         (["--set", "controller=1"], "controller: must be a table of fields"),
         (["--set", "params.I1=0.021"], "params.I1: = 0.021 kg*m^2 must exceed I2 + m*d^2"),
         (["--actuation", "rotor", "--set", "params.Tp=1.1"], "params.Tp: = 1.1 s must differ from the main motor lag"),
+        (["--set", "sensors.seed=9223372036854775808"], "<= 9223372036854775807, got 9223372036854775808"),
+        (
+            ["--set", "disturbance.yaw.sine_amplitude=0.01", "--set", "disturbance.yaw.sine_frequency=999"],
+            "disturbance.yaw.sine_frequency: = 999 Hz is not below the control rate's Nyquist frequency 500 Hz",
+        ),
+        (
+            ["--set", "disturbance.pitch.sine_amplitude=0.01", "--set", "disturbance.pitch.sine_frequency=1000"],
+            "disturbance.pitch.sine_frequency: = 1000 Hz is not below",
+        ),
     ],
 )
 def test_out_of_range_values_are_bad_input(in_tmp, args, says):
@@ -146,3 +155,12 @@ def test_scenarios_show_names_its_own_option():
     code, out, err = run_cli("scenarios", "--show", "nope")
     assert code == 2 and out == ""
     one_line_error(err, "--show: unknown scenario 'nope'; built-ins: paper, paper-rotor, second-order, lab, trms-rotor")
+
+
+def test_the_largest_seed_the_schema_prints_is_accepted(in_tmp):
+    """sensors.seed's printed maximum, 2**63 - 1, is a seed (an integer compared exactly, not as a double)."""
+    code, out, err = run_cli("simulate", "--set", "sensors.seed=9223372036854775807", "--set", "sensors.noise_yaw=1e-3",
+                             "--duration", "0.1", "--plant", "analytic")  # fmt: skip
+    assert code == 0, err
+    code, out, _ = run_cli("scenarios", "--show", "paper")
+    assert "(>= 0 and <= 9223372036854775807)" in out

@@ -2,6 +2,8 @@
 on both plants, a fit across models that lowers the residual, the intervals agreeing with mujoco.sysid's
 own, an excitation that keeps the beam in range, and bad requests refused before any file is written."""
 
+import math
+
 import numpy as np
 import pytest
 from conftest import one_line_error, run_cli
@@ -11,6 +13,7 @@ from smpid_mujoco.fit import fit
 from smpid_mujoco.fit.excite import design, to_csv
 from smpid_mujoco.fit.problem import Experiment
 from smpid_mujoco.fit.solve import statistics
+from smpid_mujoco.fit.synthetic import synthetic_experiment
 from smpid_mujoco.loop import simulate
 from smpid_mujoco.scenarios import load
 
@@ -24,19 +27,10 @@ def excitation():
 
 
 def measured(seq, plant: str, model: str = "standard", factors=TRUTH, seed: int = 5, name: str = "y.csv"):
-    """What the machine would log: the truth run on ``plant``, sampled at 100 Hz, plus seeded noise;
-    it starts at rest at pitch 0.1, yaw -0.2 (the fit must start from the log's first sample)."""
+    """What the machine would log (fit.synthetic_experiment): the truth run on ``plant`` from rest at yaw
+    -0.2, pitch 0.1, sampled at 100 Hz, seeded noise on every sample (the fit estimates the start)."""
     base = load("paper-rotor", [{"plant": {"kind": plant, "model": model}}])
-    truth = {k: getattr(base.params, k) * f for k, f in factors.items()}
-    s = override(base, {"params": truth, "initial": {"yaw": -0.2, "pitch": 0.1},
-                        "run": {"duration": 8.01, "max_abs_angle": 1e3, "max_abs_rate": 1e4}})  # fmt: skip
-    tr = simulate(s, inputs=seq)
-    keep = np.arange(0, len(tr), 10)
-    rng = np.random.default_rng(seed)
-    yaw = tr["yaw"][keep] + rng.normal(0, NOISE, len(keep))
-    pitch = tr["pitch"][keep] + rng.normal(0, NOISE, len(keep))
-    yaw[0], pitch[0] = -0.2, 0.1
-    return Experiment(seq, tr["t"][keep], yaw, pitch, name), truth
+    return synthetic_experiment(seq, base, factors, noise=NOISE, seed=seed, name=name)
 
 
 def write_log(path, exp: Experiment) -> list[str]:
@@ -62,13 +56,50 @@ def test_synthetic_truth_is_recovered_within_the_reported_intervals(excitation, 
     assert result.before[0]["pitch"] > 10 * NOISE
 
 
-def test_a_fit_across_models_lowers_the_residual(excitation):
-    """rotondo2013's voltages-to-angles, fitted with the standard model: the residual falls."""
+def test_the_intervals_hold_the_truth_about_95_percent_of_the_time(excitation):
+    """A truth the other tests do not use (I2 x0.85, B1_yaw x1.3, kc x1.1; yaw, where sgn friction bites),
+    five noise seeds: 15 intervals, each should hold its truth with probability 0.95 — at least 13 of 15
+    (P(X <= 12) = 3.6 % for Binomial(15, 0.95)), none missing it by more than 3 half-widths; every fit
+    converged and adequate, its residual at the noise and the noise estimated to within 15 %."""
+    factors = {"I2": 0.85, "B1_yaw": 1.3, "kc": 1.1}
+    held, worst = 0, 0.0
+    for seed in range(5):
+        exp, truth = measured(excitation, "analytic", factors=factors, seed=seed)
+        result = fit([exp], params=list(factors))
+        assert result.converged and result.adequate, result.judged["warnings"]
+        for name, value in truth.items():
+            ratio = abs(result.values[name] - value) / result.intervals[name]
+            held += ratio <= 1.0
+            worst = max(worst, ratio)
+        for axis in ("yaw", "pitch"):
+            assert abs(result.judged["noise_rms"][axis] - NOISE) < 0.15 * NOISE
+            assert result.judged["residual_rms"][axis] < 1.1 * NOISE
+    assert held >= 13 and worst < 3.0, (held, worst)
+
+
+def test_a_fit_across_models_lowers_the_residual_and_says_the_model_is_inadequate(excitation):
+    """rotondo2013's voltages-to-angles, fitted with the standard model: the residual falls, but stays far
+    above the noise and is not white — adequate is false, with a warning per axis; parameters held by
+    their bounds say so."""
     exp, _ = measured(excitation, "analytic", model="rotondo2013", factors={})
-    result = fit([exp], params="I1,B1_pitch,Mg,kc")
+    result = fit([exp], params="I1,B1_pitch,Mg,kc", starts=1)
     before, after = result.before[0], result.after[0]
     assert after["pitch"] < 0.8 * before["pitch"]
     assert after["pitch"] ** 2 + after["yaw"] ** 2 < before["pitch"] ** 2 + before["yaw"] ** 2
+    assert not result.adequate
+    warnings = result.judged["warnings"]
+    assert any(w.startswith("yaw: the residual") and "does not explain" in w for w in warnings), warnings
+    assert result.judged["residual_rms"]["yaw"] > 10 * result.judged["noise_rms"]["yaw"]
+    report = result.to_json()
+    assert report["adequate"] is False and any(p["at_bound"] for p in report["parameters"].values())
+
+
+def test_a_fit_stopped_by_its_iteration_limit_is_not_converged(excitation):
+    """One iteration from a start 40 % off: the solver stops on its limit far from the optimum."""
+    exp, _ = measured(excitation, "analytic", factors={"I1": 1.4})
+    result = fit([exp], params="I1", max_iterations=1, starts=1)
+    assert not result.converged and not result.adequate
+    assert any("not converged" in w for w in result.judged["warnings"])
 
 
 def test_the_intervals_are_mujoco_sysid_s():
@@ -117,13 +148,39 @@ def files(tmp_path, excitation):
     (tmp_path / "u.csv").write_text(to_csv(excitation))
     rows = write_log(tmp_path / "y.csv", exp)
     (tmp_path / "short.csv").write_text("\n".join(rows[: len(rows) // 2]) + "\n")
+    degrees = [rows[0]] + [",".join([t, repr(math.degrees(float(y))), repr(math.degrees(float(p)))])
+                           for t, y, p in (r.split(",") for r in rows[1:])]  # fmt: skip
+    (tmp_path / "degrees.csv").write_text("\n".join(degrees) + "\n")
     (tmp_path / "bounds.toml").write_text("I1 = [0.1, 0.2]\n")
     return tmp_path
+
+
+def test_fit_json_says_converged_adequate_and_each_interval(tmp_path, excitation):
+    exp, truth = measured(excitation, "analytic")
+    (tmp_path / "u.csv").write_text(to_csv(excitation))
+    write_log(tmp_path / "y.csv", exp)
+    code, out, err = run_cli(
+        "fit", "--inputs", tmp_path / "u.csv", "--measured", tmp_path / "y.csv", "--params", "I1,Mg",
+        "--out", tmp_path / "fitted.toml", "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    import json
+
+    report = json.loads(out)
+    assert {"converged", "adequate", "parameters", "residual_rms", "noise_rms"} <= set(report)
+    assert report["converged"] is True and set(report["parameters"]) == {"I1", "Mg"}
+    for p in report["parameters"].values():
+        low, high = p["interval"]
+        assert low < p["value"] < high and p["at_bound"] is False
+    assert abs(report["noise_rms"]["pitch"] - NOISE) < 0.15 * NOISE
 
 
 @pytest.mark.parametrize(
     "extra, says",
     [
+        (["--params", "I1", "--max-iterations", "0"], "--max-iterations: must be a whole number >= 1"),
+        (["--params", "I1", "--max-iterations", "-5"], "--max-iterations: must be a whole number >= 1"),
+        (["--params", "I1", "--measured-degrees"], "were they degrees?"),
         (["--params", "I1,nope"], "no parameter 'nope'"),
         (["--params", "I1", "--measured-short"], "over the same time"),
         (["--params", "I1", "--bounds", "bounds.toml"], "excludes the start"),
@@ -132,8 +189,8 @@ def files(tmp_path, excitation):
     ],
 )
 def test_a_bad_request_is_exit_2_with_one_line_and_no_file(files, extra, says):
-    measured_file = "short.csv" if "--measured-short" in extra else "y.csv"
-    extra = [files / a if a.endswith(".toml") else a for a in extra if a != "--measured-short"]
+    measured_file = {"--measured-short": "short.csv", "--measured-degrees": "degrees.csv"}.get(extra[-1], "y.csv")
+    extra = [files / a if a.endswith(".toml") else a for a in extra if not a.startswith("--measured-")]
     code, _, err = run_cli(
         "fit", "--inputs", files / "u.csv", "--measured", files / measured_file, *extra,
         "--out", files / "fitted.toml", "--report", files / "fit.md",
@@ -156,3 +213,43 @@ def test_the_estimates_correlation_is_minus_the_cosine_between_their_sensitiviti
     cos = (u @ v) / (np.linalg.norm(u) * np.linalg.norm(v))
     np.testing.assert_allclose(np.diag(corr), 1.0, rtol=1e-12)
     np.testing.assert_allclose([corr[0, 1], corr[1, 0]], -cos, rtol=1e-9)
+
+
+def test_a_long_wide_multisine_is_its_sum_of_tones_without_a_matrix_of_them():
+    """excite's multisine of 600 s at a 0.01 s band edge (30,000 tones, 60,001 samples: a tones x samples
+    matrix would take 14 GiB) equals sum_k sin(2 pi k f0 t + phase_k) at sampled instants, phases Schroeder's."""
+    import math
+
+    from smpid_mujoco.fit.excite import _waveform
+
+    n, dt, hold = 60_001, 0.01, 0.01
+    wave = _waveform("multisine", n, dt, hold, np.random.default_rng(4))
+    f0 = 1.0 / (n * dt)
+    ks = np.arange(math.ceil(0.05 / f0), math.floor(1.0 / (2.0 * hold) / f0) + 1)
+    ks = ks[ks < (n + 1) // 2]
+    phases = -np.pi * ks * (ks - 1) / len(ks) + np.random.default_rng(4).uniform(0, 2 * np.pi)
+    i = np.array([0, 1, 777, 30_000, n - 1])
+    direct = np.sin(2 * np.pi * f0 * ks[None, :] * (i[:, None] * dt) + phases[None, :]).sum(axis=1)
+    peak = direct / wave[i]  # the file's waveform is the sum divided by its peak over all samples: one constant
+    np.testing.assert_allclose(peak, peak[0], rtol=1e-9)
+    assert peak[0] >= np.max(np.abs(direct)) and np.max(np.abs(wave)) == 1.0
+
+
+@pytest.mark.parametrize(
+    "args, says",
+    [(["--seed", "-1"], "--seed: must be a whole number in 0.."),
+     (["--hold", "60", "--duration", "2"], "--hold: 60 s in a 2 s excitation"),
+     (["--hold", "0.6", "--duration", "2"], "at most duration / 4 = 0.5 s")],
+)  # fmt: skip
+def test_excite_refuses_what_would_not_excite(tmp_path, args, says):
+    full = ["--duration", "4", *args] if "--duration" not in args else args
+    code, _, err = run_cli("excite", "--out", tmp_path / "u.csv", *full)
+    assert code == 2
+    one_line_error(err, says)
+    assert not (tmp_path / "u.csv").exists()
+
+
+def test_excite_runs_on_a_torque_scenario_in_rotor_actuation(tmp_path):
+    code, out, err = run_cli("excite", "--scenario", "paper", "--out", tmp_path / "u.csv", "--duration", "2")
+    assert code == 0, err
+    assert (tmp_path / "u.csv").read_text().startswith("t,u_main,u_tail\n")

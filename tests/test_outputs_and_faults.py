@@ -356,3 +356,94 @@ def test_a_recording_process_ends_by_itself_when_its_parent_is_killed(in_tmp):
         assert ended, "the recording process outlived its parent"
     finally:
         os.close(watch)
+
+
+# ---- no output names an input; inputs that have no end (the probe's defects) ----
+def _files_for_probe(tmp_path):
+    (tmp_path / "s.toml").write_text('[plant]\nkind = "analytic"\nactuation = "rotor"\n[run]\nduration = 0.2\n')
+    (tmp_path / "b.toml").write_text("I1 = [0.03, 0.1]\n")
+    (tmp_path / "u.csv").write_text("t,u_main,u_tail\n0,0.5,0.1\n0.2,0.5,0.1\n")
+    (tmp_path / "y.csv").write_text("t,yaw,pitch\n0,0,0\n0.1,0,0\n0.2,0,0\n")
+    return {name: (tmp_path / name).read_bytes() for name in ("s.toml", "b.toml", "u.csv", "y.csv")}
+
+
+@pytest.mark.parametrize(
+    "args, option, named",
+    [
+        (["excite", "--scenario", "s.toml", "--duration", "2", "--out", "s.toml"], "--out", "--scenario"),
+        (["fit", "--inputs", "u.csv", "--measured", "y.csv", "--params", "I1", "--bounds", "b.toml",
+          "--out", "b.toml"], "--out", "--bounds"),
+        (["fit", "--inputs", "u.csv", "--measured", "y.csv", "--params", "I1", "--scenario", "s.toml",
+          "--out", "s.toml"], "--out", "--scenario"),
+        (["fit", "--inputs", "u.csv", "--measured", "y.csv", "--params", "I1", "--out", "f.toml",
+          "--report", "y.csv"], "--report", "--measured"),
+    ],
+)  # fmt: skip
+def test_no_output_may_name_an_input_and_every_input_is_left_as_it_was(tmp_path, monkeypatch, args, option, named):
+    monkeypatch.chdir(tmp_path)
+    before = _files_for_probe(tmp_path)
+    code, out, err = run_cli(*args)
+    assert code == 2, err
+    one_line_error(err, f"{option}: names the input file of {named}")
+    assert {name: (tmp_path / name).read_bytes() for name in before} == before
+
+
+def test_simulate_may_not_overwrite_the_scenarios_reference_csv_which_is_read_beside_the_scenario(
+    tmp_path, monkeypatch
+):
+    """A scenario's reference.*.file is read relative to the scenario file (not the working directory),
+    and no output may name it."""
+    folder = tmp_path / "study"
+    folder.mkdir()
+    (folder / "ref.csv").write_text("t,yaw,pitch\n0,0.1,0.2\n0.1,0.3,0.2\n")
+    (folder / "s.toml").write_text(
+        '[plant]\nkind = "analytic"\n[run]\nduration = 0.2\n[reference.yaw]\nwaveform = "csv"\nfile = "ref.csv"\n'
+    )
+    monkeypatch.chdir(tmp_path)  # not the scenario's folder
+    code, out, err = run_cli("simulate", "--scenario", "study/s.toml", "--csv", "study/ref.csv")
+    assert code == 2
+    one_line_error(err, "--csv: names the input file of reference.yaw.file")
+    code, out, err = run_cli("simulate", "--scenario", "study/s.toml", "--out", "run.npz")
+    assert code == 0, err
+    with np.load(tmp_path / "run.npz") as run:
+        assert run["yaw_ref"][0] == 0.1 and run["yaw_ref"][-1] == 0.3  # the file beside the scenario
+
+
+@pytest.mark.parametrize("option", ["--inputs", "--measured"])
+def test_a_device_with_no_end_is_refused_not_read_into_memory(tmp_path, monkeypatch, option):
+    monkeypatch.chdir(tmp_path)
+    _files_for_probe(tmp_path)
+    files = {"--inputs": "u.csv", "--measured": "y.csv", option: "/dev/zero"}
+    code, out, err = run_cli("fit", "--inputs", files["--inputs"], "--measured", files["--measured"],
+                             "--params", "I1", "--out", "f.toml")  # fmt: skip
+    assert code == 2
+    one_line_error(err, f"{option}: /dev/zero is not a regular file")
+    code, out, err = run_cli("simulate", "--scenario", "s.toml", "--set", 'reference.pitch.waveform="csv"',
+                             "--set", 'reference.pitch.file="/dev/zero"')  # fmt: skip
+    assert code == 2
+    one_line_error(err, "reference.pitch.file: /dev/zero is not a regular file")
+
+
+@pytest.mark.parametrize("plant", ["mujoco", "analytic"])
+def test_a_controller_whose_state_leaves_the_numbers_is_a_diverged_run(tmp_path, plant):
+    """A sigma-modification leak whose explicit Euler step is unstable (dt gamma_d sigma = 1e4 > 2) drives
+    kd to infinity while the saturated motors keep the beam in bounds: a failure (exit 3) at the first
+    sample whose output is not finite, every kept row finite."""
+    code, out, err = run_cli(
+        "simulate", "--scenario", "trms-rotor", "--plant", plant, "--duration", "1", "--out", tmp_path / "r.npz",
+        "--set", "controller.yaw.sigma=1e6", "--set", "controller.yaw.gamma_d=10",
+        "--set", "controller.yaw.projection=false", "--set", "controller.yaw.conditional_integration=false",
+    )  # fmt: skip
+    assert code == 3
+    assert "the controller's output is not finite at t = " in err and "Traceback" not in err
+    with np.load(tmp_path / "r.npz") as run:
+        assert 10 < len(run["t"]) < 1000
+        assert np.isfinite(run["v_yaw"]).all() and np.isfinite(run["kd_yaw"]).all()
+
+
+@pytest.mark.parametrize("field, value", [("yaw", 7.0), ("pitch_rate", -200.0)])
+def test_an_initial_state_outside_the_runs_bounds_is_refused_before_the_run(tmp_path, field, value):
+    code, out, err = run_cli("simulate", "--set", f"initial.{field}={value}", "--out", tmp_path / "r.npz")
+    assert code == 2
+    one_line_error(err, f"initial.{field}: = {value:g} is outside the run's bound run.max_abs_")
+    assert not (tmp_path / "r.npz").exists()

@@ -84,3 +84,38 @@ def test_the_docs_point_only_at_files_in_the_repository():
 def test_the_license_is_apache_2():
     text = (ROOT / "LICENSE").read_text()
     assert "Apache License" in text and "Version 2.0, January 2004" in text
+
+
+def test_the_public_api_validates_its_arguments(tmp_path):
+    """Every public function refuses a wrong argument with an InputError naming it (no AttributeError,
+    IndexError or TypeError from inside), and takes what a user naturally passes."""
+    import pathlib
+
+    import numpy as np
+    import pytest
+
+    import smpid_mujoco as sm
+
+    s = sm.load_scenario("paper", overrides={"run.duration": np.float64(0.05), "sensors.seed": np.int64(3)})
+    assert s.run.duration == 0.05 and s.sensors.seed == 3  # numpy scalars are numbers
+    (tmp_path / "s.toml").write_text("[run]\nduration = 0.05\n")
+    assert sm.load_scenario(pathlib.Path(tmp_path / "s.toml")).run.duration == 0.05
+    model = sm.compile_model(s)
+    assert model.nq == 2  # the scenario's MuJoCo model: yaw and pitch
+    rotondo = sm.load_scenario("trms-rotor-models", overrides={"plant.model": "rotondo2013"})
+    assert sm.compile_model(rotondo.params).nq == 2
+    cases = [
+        (lambda: sm.simulate(s, inputs=sm.InputSequence([], [], [])), "t: is empty"),
+        (lambda: sm.InputSequence([0.0, 0.2, 0.1], [0, 0, 0], [0, 0, 0]), "t: must increase strictly"),
+        (lambda: sm.InputSequence([0.0, 0.1], [0.0, float("nan")], [0, 0]), "u_tail: row 1 is nan"),
+        (lambda: sm.simulate(s, recorder="x.rrd"), "recorder: must be a Recorder"),
+        (lambda: sm.load_campaign(123), "CAMPAIGN: must be a path"),
+        (lambda: sm.metrics(None), "trajectory: must be a Trajectory"),
+        (lambda: sm.compile_model("paper"), "params: must be a TRMSParams"),
+        (lambda: sm.load_scenario(3.5), "name_or_path: must be a built-in name"),
+        (lambda: sm.load_scenario("paper", overrides=[("run.duration", 1)]), "overrides: must be a dict"),
+    ]
+    for call, says in cases:
+        with pytest.raises(sm.InputError) as exc:
+            call()
+        assert says in str(exc.value), (says, str(exc.value))

@@ -39,6 +39,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import os
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -348,7 +349,15 @@ def check(campaign: Campaign) -> None:
 
 def load_campaign(path: str | Path) -> Campaign:
     """A campaign file, validated (InputError naming the field on anything wrong)."""
+    if not isinstance(path, str | os.PathLike):
+        raise InputError("CAMPAIGN", f"must be a path to a campaign .toml file; got {type(path).__name__}")
     p = Path(path)
+    if isinstance(path, str) and not p.exists():
+        from ..resources import campaign_files
+
+        shipped = campaign_files()
+        if path in shipped or path.replace("_", "-") in shipped:  # a campaign the package carries, by name
+            p = Path(str(shipped[path.replace("_", "-")]))
     try:
         raw = p.read_bytes()
     except FileNotFoundError:

@@ -33,11 +33,15 @@ def _waveform(kind: str, n: int, dt: float, hold: float, rng: np.random.Generato
         bits = rng.integers(0, 2, size=n // per + 1)
         levels = np.where(np.cumsum(bits) % 2 == 0, -1.0, 1.0)  # a switch where a bit is 1
         return np.repeat(levels, per)[:n]
-    t = np.arange(n) * dt
     f0 = 1.0 / (n * dt)
     ks = np.arange(max(1, math.ceil(0.05 / f0)), max(2, math.floor(1.0 / (2.0 * hold) / f0)) + 1)
+    ks = ks[ks < (n + 1) // 2]  # below Nyquist
     phases = -np.pi * ks * (ks - 1) / len(ks) + rng.uniform(0, 2 * np.pi)  # Schroeder's
-    wave = np.sum(np.sin(2 * np.pi * f0 * ks[:, None] * t[None, :] + phases[:, None]), axis=0)
+    # sum_k sin(2 pi k i / n + phase_k) as one inverse real FFT (memory n, not n x harmonics):
+    # irfft of X_k = (n / 2) exp(i (phase_k - pi / 2)) is sum_k cos(2 pi k i / n + phase_k - pi / 2)
+    spectrum = np.zeros(n // 2 + 1, dtype=complex)
+    spectrum[ks] = 0.5 * n * np.exp(1j * (phases - 0.5 * np.pi))
+    wave = np.fft.irfft(spectrum, n)
     return wave / np.max(np.abs(wave))
 
 
@@ -65,6 +69,14 @@ def design(
     ):
         if not (isinstance(v, int | float) and lo <= v <= hi):
             raise InputError(option, f"must be within {lo:g}..{hi:g}; got {v!r}")
+    if hold > duration / 4.0:
+        raise InputError(
+            "--hold",
+            f"{hold:g} s in a {duration:g} s excitation leaves it fewer than 4 clock periods (a PRBS that hardly "
+            f"switches, a multisine of one tone): at most duration / 4 = {duration / 4.0:g} s",
+        )
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise InputError("--seed", f"must be a whole number in 0..{2**63 - 1}; got {seed!r}")
     if scenario.plant.actuation != "rotor":
         raise InputError("plant.actuation", "an excitation is in motor voltages: use rotor actuation")
     u_max = scenario.params.u_tail_max if hasattr(scenario.params, "u_tail_max") else scenario.params.u_max

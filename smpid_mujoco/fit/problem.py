@@ -4,13 +4,24 @@ their bounds, and the one residual both solvers minimise.
 An experiment is a pair of CSV files in the conventions of ``simulate --inputs`` and ``compare
 --measured``: ``t, u_main, u_tail`` (held between rows, in the actuation's unit: volts for ``rotor``)
 and ``t, yaw, pitch`` [s, rad] (pitch from the model's rest, the project's convention). Both clocks
-start at 0 and must end together (within one sample). Each experiment starts at rest at its first
-measured angles, rotors off.
+start at 0 and must end together (within one sample). Each experiment starts at rest, rotors off, at
+angles that are fitted with the parameters (two per experiment, starting from the mean of its first
+samples): the first sample is as noisy as any other, and on the standard model nothing pulls yaw back,
+so an error in the start offsets the whole trace.
 
-The residual of parameters x is, per experiment and axis, the simulated angle minus the measured one at
-every measured time after 0 (the simulation at 1 control period, linearly interpolated), in rad,
-concatenated experiment after experiment, yaw before pitch. Nothing is weighted or normalised, so the
-residual's RMS is the fit's RMS angle error and both plants' fits are judged on the same numbers.
+The residual of theta = (parameters, each experiment's initial yaw and pitch) is, per experiment and
+axis, the simulated angle minus the measured one at every measured time (the simulation at 1 control
+period, linearly interpolated), in rad, concatenated experiment after experiment, yaw before pitch.
+Nothing is weighted or normalised, so the residual's RMS is the fit's RMS angle error and both plants'
+fits are judged on the same numbers. A theta the model refuses (a parameter rule, a run that cannot
+start) gets the residual of a run as far off as a run can be (1e3 rad): the solver steps back inside,
+the fit does not stop halfway.
+
+Friction: on the analytic plant the model's sgn(v) makes the residual jump with the parameters wherever
+a rate crosses zero at another sample, and a finite-difference Jacobian across such a jump is garbage
+(early stops, intervals a thousand times too narrow); the fit therefore uses the scenario's smooth
+friction tanh(v / friction_velocity) (1e-3 rad/s by default) in place of sgn, unless told otherwise. The
+MuJoCo plant's frictionloss is a soft constraint already, smooth in the parameters, and stays.
 """
 
 from __future__ import annotations
@@ -127,37 +138,88 @@ def read_bounds(data: dict, scenario: Scenario, names: list[str]) -> dict[str, t
     return out
 
 
+AT_REST = 5  # samples averaged for an experiment's initial angles (the fit then refines them)
+INITIAL_RANGE = 0.2  # rad: how far the fitted initial angles may move from that mean
+
+
+def initial_guess(exp: Experiment) -> tuple[float, float]:
+    """The experiment's start (yaw, pitch): the mean of its first AT_REST samples (the beam at rest)."""
+    k = min(AT_REST, len(exp.t))
+    return float(np.mean(exp.yaw[:k])), float(np.mean(exp.pitch[:k]))
+
+
+def noise_rms(experiments: list[Experiment]) -> dict[str, float]:
+    """Each axis's measurement noise [rad RMS], from the data alone: third differences of a smooth signal
+    sampled fast are nearly zero, those of white noise of variance s^2 have variance 20 s^2
+    (1 + 9 + 9 + 1), so s^2 = mean((d^3 y)^2) / 20, pooled over the experiments."""
+    out = {}
+    for axis in ("yaw", "pitch"):
+        d3 = np.concatenate([np.diff(getattr(e, axis), 3) for e in experiments])
+        out[axis] = float(np.sqrt(np.mean(d3 * d3) / 20.0)) if len(d3) else math.nan
+    return out
+
+
 @dataclass
 class Problem:
     """A fit: the base scenario (model, plant, actuation, everything else), the parameters fitted, their
-    bounds and the experiments. ``residual(x)`` is the module docstring's residual."""
+    bounds and the experiments. theta = (parameters, then each experiment's initial yaw and pitch);
+    ``residual(theta)`` is the module docstring's residual."""
 
     scenario: Scenario
     names: list[str]
     bounds: dict[str, tuple[float, float]]
     experiments: list[Experiment]
+    base_friction: str = "sign"  # the base scenario's own friction (the fitted scenario keeps it)
     simulations: int = 0  # how many runs the fit has made
+    progress: object = None  # called with the number of runs made so far (a progress bar), or None
+
+    @property
+    def labels(self) -> list[str]:
+        """theta's entries by name: the parameters, then ``EXPERIMENT: yaw(0)``, ``EXPERIMENT: pitch(0)``."""
+        return self.names + [f"{e.name}: {axis}(0)" for e in self.experiments for axis in ("yaw", "pitch")]
 
     @property
     def start(self) -> np.ndarray:
-        return np.array([getattr(self.scenario.params, n) for n in self.names])
+        guesses = [v for e in self.experiments for v in initial_guess(e)]
+        return np.array([getattr(self.scenario.params, n) for n in self.names] + guesses)
 
     @property
     def lower(self) -> np.ndarray:
-        return np.array([self.bounds[n][0] for n in self.names])
+        own = self.start[len(self.names) :] - INITIAL_RANGE
+        return np.array([self.bounds[n][0] for n in self.names] + own.tolist())
 
     @property
     def upper(self) -> np.ndarray:
-        return np.array([self.bounds[n][1] for n in self.names])
+        own = self.start[len(self.names) :] + INITIAL_RANGE
+        return np.array([self.bounds[n][1] for n in self.names] + own.tolist())
 
-    def with_values(self, x) -> Scenario:
-        """The base scenario with the fitted parameters at ``x``."""
-        return override(self.scenario, {"params": {n: float(v) for n, v in zip(self.names, x)}})
+    @property
+    def scale(self) -> np.ndarray:
+        """Each entry's typical size: a parameter's start, 0.01 rad for an initial angle."""
+        n = len(self.names)
+        return np.array([abs(v) for v in self.start[:n]] + [0.01] * (len(self.start) - n))
 
-    def predict(self, x, exp: Experiment) -> tuple[np.ndarray, np.ndarray, dict | None]:
+    def with_values(self, theta) -> Scenario:
+        """The base scenario with the fitted parameters at ``theta`` (its first len(names) entries)."""
+        return override(self.scenario, {"params": {n: float(v) for n, v in zip(self.names, theta)}})
+
+    def initial_of(self, theta, exp: Experiment) -> tuple[float, float]:
+        """The experiment's initial (yaw, pitch) in theta, or its guess if it is not fitted (validation)."""
+        for i, e in enumerate(self.experiments):
+            if e is exp:
+                at = len(self.names) + 2 * i
+                return float(theta[at]), float(theta[at + 1])
+        return initial_guess(exp)
+
+    def predict(self, theta, exp: Experiment) -> tuple[np.ndarray, np.ndarray, dict | None]:
         """The model's yaw and pitch at the experiment's measured times, and its divergence record if it
         stopped early (the angles then hold their last value: a large residual, not a failure)."""
-        s = self.with_values(x)
+        yaw0, pitch0 = self.initial_of(theta, exp)
+        try:
+            s = self.with_values(theta)
+        except InputError as exc:  # a rule of the parameter set (module docstring): as far off as can be
+            nan = np.full(len(exp.t), np.nan)
+            return nan, nan, {"time": 0.0, "reason": str(exc)}
         dt = s.run.control_period
         changes = {
             "run": {
@@ -167,8 +229,8 @@ class Problem:
             },
             "initial": {
                 **to_dict(s.initial),
-                "yaw": float(exp.yaw[0]),
-                "pitch": float(exp.pitch[0]),
+                "yaw": yaw0,
+                "pitch": pitch0,
                 "yaw_rate": 0.0,
                 "pitch_rate": 0.0,
                 "main_rotor": 0.0,
@@ -176,31 +238,42 @@ class Problem:
                 "cross_reaction": 0.0,
             },
         }
-        tr = simulate(override(s, changes), inputs=exp.inputs)
-        self.simulations += 1
+        try:
+            tr = simulate(override(s, changes), inputs=exp.inputs)
+        except InputError as exc:  # a start the plant refuses (MuJoCo's compiler, a rule of the model)
+            nan = np.full(len(exp.t), np.nan)
+            return nan, nan, {"time": 0.0, "reason": str(exc)}
+        finally:
+            self.simulations += 1
+            if self.progress is not None:
+                self.progress(self.simulations)
         t = tr["t"]
         if len(t) == 0:
             return np.full(len(exp.t), np.nan), np.full(len(exp.t), np.nan), tr.diverged
         return np.interp(exp.t, t, tr["yaw"]), np.interp(exp.t, t, tr["pitch"]), tr.diverged
 
-    def residual(self, x) -> np.ndarray:
-        parts = []
-        for exp in self.experiments:
-            yaw, pitch, _ = self.predict(x, exp)
-            parts += [yaw[1:] - exp.yaw[1:], pitch[1:] - exp.pitch[1:]]
-        r = np.concatenate(parts)
+    def residuals(self, theta, experiments: list[Experiment] | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per experiment: (yaw residual, pitch residual) at every measured time [rad]."""
+        out = []
+        for exp in self.experiments if experiments is None else experiments:
+            yaw, pitch, _ = self.predict(theta, exp)
+            out.append((yaw - exp.yaw, pitch - exp.pitch))
+        return out
+
+    def residual(self, theta) -> np.ndarray:
+        r = np.concatenate([part for pair in self.residuals(theta) for part in pair])
         return np.where(np.isfinite(r), r, 1e3)  # a run that failed at once: as far off as a run can be
 
-    def rms(self, x, experiments: list[Experiment] | None = None) -> list[dict]:
+    def rms(self, theta, experiments: list[Experiment] | None = None) -> list[dict]:
         """Per experiment: the residual's RMS per axis [rad]."""
         out = []
         for exp in self.experiments if experiments is None else experiments:
-            yaw, pitch, diverged = self.predict(x, exp)
+            yaw, pitch, diverged = self.predict(theta, exp)
             out.append(
                 {
                     "experiment": exp.name,
-                    "yaw": float(np.sqrt(np.mean((yaw[1:] - exp.yaw[1:]) ** 2))),
-                    "pitch": float(np.sqrt(np.mean((pitch[1:] - exp.pitch[1:]) ** 2))),
+                    "yaw": float(np.sqrt(np.mean((yaw - exp.yaw) ** 2))),
+                    "pitch": float(np.sqrt(np.mean((pitch - exp.pitch) ** 2))),
                     "diverged": diverged,
                 }
             )

@@ -9,8 +9,6 @@ import io
 import math
 from pathlib import Path
 
-import numpy as np
-
 from ..config import dict_to_toml, to_dict
 from .problem import Experiment, Problem
 from .solve import CORRELATED, Fit, correlated_pairs
@@ -21,6 +19,7 @@ def fitted_scenario_toml(problem: Problem, fit: Fit, plant: str) -> str:
     data = to_dict(s)
     data["name"] = f"{s.name}-fitted"
     data["plant"]["kind"] = plant
+    data["plant"]["friction"] = problem.base_friction  # the fit's smooth stand-in for sgn is the fit's alone
     head = (
         f"# {problem.scenario.plant.model} model fitted on the {plant} plant to "
         f"{', '.join(e.name for e in problem.experiments)} (smpid-mujoco fit): {', '.join(problem.names)}\n"
@@ -32,17 +31,39 @@ def _g(v: float) -> str:
     return "-" if v is None or not math.isfinite(v) else f"{v:.4g}"
 
 
-def markdown(
-    problem: Problem, fit: Fit, before: list[dict], after: list[dict], validation: dict | None, figure: str | None
-) -> str:
+def markdown(result, figure: str | None) -> str:
+    """fit.md: the verdict first, then the residuals, the parameters, their correlations, the log."""
+    problem, fit, before, after, validation = result.problem, result.fit, result.before, result.after, result.validation
+    j = result.judged
     m = problem.scenario.plant.model
     lines = [f"# Fit of the {m} model ({fit.solver} plant)", ""]
+    noise = j["noise_rms"]
     lines.append(
-        f"{len(problem.experiments)} experiment(s), {problem.simulations} simulations; solver: "
+        f"**Converged: {'yes' if j['converged'] else 'no'}. Adequate: {'yes' if j['adequate'] else 'no'}.** "
+        + (
+            "The solver stopped at an optimum, and what is left is white noise of the size the data show: "
+            "the intervals below can be trusted."
+            if j["converged"] and j["adequate"]
+            else "Read the warnings before trusting a value: the intervals assume an optimum of a model that "
+            "explains the data."
+        )
+    )
+    lines += [""] + [f"- **Warning:** {w}" for w in j["warnings"]]
+    lines += [
+        "",
+        "| axis | residual RMS [rad] | noise RMS [rad] (from the data) | ratio | whiteness (Ljung-Box p) |",
+        "|---|---|---|---|---|",
+    ]
+    for axis in ("yaw", "pitch"):
+        r, n = j["residual_rms"][axis], noise[axis]
+        lines.append(f"| {axis} | {r:.4g} | {n:.4g} | {r / n if n else math.inf:.3g} | {j['whiteness_p'][axis]:.3g} |")
+    lines += [
+        "",
+        f"{len(problem.experiments)} experiment(s), {problem.simulations} simulations, {fit.starts} start(s); solver: "
         + ("scipy.optimize.least_squares" if fit.solver == "analytic" else "mujoco.sysid (mujoco.minimize)")
         + f" — {fit.message.rstrip('.')}. Cost (half the sum of squared residuals, rad²): "
-        + f"{fit.cost_start:.4g} → {fit.cost:.4g}."
-    )
+        + f"{fit.cost_start:.6g} → {fit.cost:.6g}. Friction during the fit: {problem.scenario.plant.friction}.",
+    ]
     lines += [
         "",
         "## Residual RMS [rad]",
@@ -65,19 +86,24 @@ def markdown(
         "|---|---|---|---|---|---|",
     ]
     for n, x0, x, h, lo, hi in zip(problem.names, problem.start, fit.x, fit.interval, problem.lower, problem.upper):
-        at = " (at a bound)" if np.isclose(x, lo, rtol=1e-6) or np.isclose(x, hi, rtol=1e-6) else ""
+        at = " **(at a bound)**" if result.at_bound(n) else ""
         lines.append(
-            f"| {n} | {x0:.6g} | {x:.6g} | ± {_g(h)} ({_g(h / abs(x) * 100 if x else math.nan)} %) | "
-            f"{(x / x0 - 1) * 100:+.1f} % | [{lo:.4g}, {hi:.4g}]{at} |"
+            f"| {n} | {x0:.8g} | {x:.8g} | [{x - h:.8g}, {x + h:.8g}] (± {_g(h / abs(x) * 100 if x else math.nan)} %)"
+            f" | {(x / x0 - 1) * 100:+.2f} % | [{lo:.6g}, {hi:.6g}]{at} |"
         )
+    lines += ["", "Initial angles (fitted with the parameters):", ""]
+    for e in problem.experiments:
+        y0, p0 = problem.initial_of(fit.x, e)
+        lines.append(f"- {e.name}: yaw(0) = {y0:.6g} rad, pitch(0) = {p0:.6g} rad")
+    k = len(problem.names)
     lines += [
         "",
         "## Correlation of the estimates",
         "",
         "| | " + " | ".join(problem.names) + " |",
-        "|---" * (len(problem.names) + 1) + "|",
+        "|---" * (k + 1) + "|",
     ]
-    for n, row in zip(problem.names, fit.correlation):
+    for n, row in zip(problem.names, fit.correlation[:k, :k]):
         lines.append(f"| {n} | " + " | ".join(f"{v:+.3f}" for v in row) + " |")
     pairs = correlated_pairs(problem.names, fit.correlation)
     lines.append("")
@@ -94,8 +120,8 @@ def markdown(
         lines += ["", f"![fit]({figure})"]
     lines += [
         "",
-        "Intervals: s² (JᵀJ)⁻¹ at the optimum, Student t with m − p degrees of freedom; they assume the "
-        "model is right and the noise white (see README, *Identify your own TRMS*).",
+        "Intervals: s² (JᵀJ)⁻¹ at the optimum (the initial angles fitted too), Student t with m − p degrees of "
+        "freedom; they hold when the fit converged and is adequate (docs/fit.md).",
     ]
     if fit.log:
         lines += ["", "## Optimiser log", "", "```", fit.log.strip(), "```"]

@@ -1,9 +1,9 @@
 """The two solvers of one residual (problem.Problem.residual), and what the optimum says.
 
 - The analytic plant: ``scipy.optimize.least_squares`` (trust-region reflective, within the bounds,
-  parameters scaled by their start values).
+  each entry of theta scaled by its typical size).
 - The MuJoCo plant: MuJoCo's system-identification toolbox, ``mujoco.sysid`` (the ``fit`` extra,
-  ``mujoco[sysid]``): the parameters as its ``Parameter``s in a ``ParameterDict`` with their bounds, its
+  ``mujoco[sysid]``): theta as its ``Parameter``s in a ``ParameterDict`` with their bounds, its
   optimiser (``sysid.optimize``, backed by ``mujoco.minimize.least_squares``) and its confidence
   intervals (``sysid.calculate_intervals``). Its rollout is the project's MuJoCo plant — the multibody
   model compiled from the parameters by the project's MjSpec builder plus the non-multibody terms
@@ -11,9 +11,23 @@
   plants.mujoco_plant adds around mj_step — through ``simulate``, so the fitted model is the one that
   ``simulate`` and ``sweep`` then run.
 
-Statistics at the optimum x* (both plants, :func:`statistics`): the residual variance s^2 = |r|^2 / (m - p),
-the covariance s^2 (J^T J)^-1 from the Jacobian J of the residual, 95 % intervals x* +- t(m - p, 0.975)
-sqrt(diag), and the correlation matrix (Bates & Watts, *Nonlinear Regression Analysis*, 1988, ch. 2).
+Statistics at the optimum theta* (both plants, :func:`statistics`): the residual variance
+s^2 = |r|^2 / (m - p), the covariance s^2 (J^T J)^-1 from the Jacobian J of the residual, 95 % intervals
+theta* +- t(m - p, 0.975) sqrt(diag), and the correlation matrix (Bates & Watts, *Nonlinear Regression
+Analysis*, 1988, ch. 2). They hold only if the model is right and the noise white: :func:`verdict` says
+whether the data agree.
+
+The verdict (:func:`verdict`):
+
+- ``converged``: the solver stopped on its own tolerances (not its iteration limit) at a stationary
+  point — no relative change of any entry of theta lowers the cost by more than STATIONARY of it
+  (|theta_j (J^T r)_j| <= STATIONARY |r|^2) — or with the residual at the noise (within FAR of it).
+- ``adequate``: on every axis the residual's RMS is at most ADEQUATE times the noise's and the residual
+  is white (Ljung & Box 1978: Q = n (n + 2) sum_k r_k^2 / (n - k) over LAGS lags, chi^2 with LAGS
+  degrees of freedom per experiment; p >= WHITE_P). The noise is estimated from the measurements alone
+  (problem.noise_rms). A model that does not explain the data, or a fit stuck in a local minimum, fails it.
+- Several starts (``starts``): when the first fit is not adequate, up to starts - 1 more from seeded
+  draws within the bounds (log-uniform where a bound's sign is kept); the lowest cost wins.
 """
 
 from __future__ import annotations
@@ -25,15 +39,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .problem import Problem
+from .problem import Problem, noise_rms
 
 IDENTIFIABLE = 1e-8  # a parameter moving the residual by less than this per unit of relative change: none
 CORRELATED = 0.95
+STATIONARY = 1e-2  # module docstring: converged
+FAR = 3.0  # a residual within FAR times the noise is at the noise, wherever the solver stopped
+ADEQUATE = 1.3  # module docstring: adequate
+WHITE_P = 1e-3
+LAGS = 20
 
 
 @dataclass
 class Fit:
-    x: np.ndarray
+    x: np.ndarray  # theta: the parameters, then each experiment's initial yaw and pitch
     interval: np.ndarray  # 95 % half-widths
     correlation: np.ndarray
     cost_start: float
@@ -42,13 +61,17 @@ class Fit:
     iterations: int
     message: str
     log: str = ""  # the optimiser's own iteration log (mujoco.minimize's, on the MuJoCo plant)
+    by_tolerance: bool = True  # the solver stopped on its tolerances, not on its iteration limit
+    stationarity: float = 0.0  # max_j |theta_j (J^T r)_j| / |r|^2 at the end
+    starts: int = 1  # how many starts were run
 
 
 def jacobian(problem: Problem, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
     """The residual's Jacobian by central differences (relative steps, inside the bounds)."""
     cols = []
+    scale = problem.scale
     for j in range(len(x)):
-        h = step * max(abs(x[j]), 1e-12)
+        h = step * max(abs(x[j]), scale[j], 1e-12)
         up, down = x.copy(), x.copy()
         up[j] = min(x[j] + h, problem.upper[j])
         down[j] = max(x[j] - h, problem.lower[j])
@@ -59,7 +82,8 @@ def jacobian(problem: Problem, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
 def check_identifiable(problem: Problem) -> None:
     """A parameter that does not move the residual at the start cannot be fitted: an InputError."""
     J = jacobian(problem, problem.start)
-    sensitivity = np.linalg.norm(J * problem.start, axis=0)  # per relative change of each parameter
+    n = len(problem.names)
+    sensitivity = np.linalg.norm(J[:, :n] * problem.start[:n], axis=0)  # per relative change of each parameter
     for name, s in zip(problem.names, sensitivity):
         if not s > IDENTIFIABLE:
             raise InputError(
@@ -82,40 +106,123 @@ def statistics(r: np.ndarray, J: np.ndarray, x: np.ndarray) -> tuple[np.ndarray,
     return student.ppf(0.975, max(m - p, 1)) * sd, corr
 
 
-def solve(problem: Problem, plant: str, max_iterations: int = 50) -> Fit:
-    """Fit ``problem`` on ``plant`` ("analytic": scipy; "mujoco": mujoco.sysid)."""
+def ljung_box(e: np.ndarray, lags: int = LAGS) -> float:
+    """Ljung & Box's Q of a residual over ``lags`` lags (module docstring)."""
+    n = len(e)
+    d = e - e.mean()
+    denom = float(d @ d)
+    if n <= lags + 1 or denom == 0.0:
+        return 0.0
+    r = np.array([float(d[:-k] @ d[k:]) / denom for k in range(1, lags + 1)])
+    return float(n * (n + 2) * np.sum(r * r / (n - np.arange(1, lags + 1))))
+
+
+def verdict(problem: Problem, fit: Fit) -> dict:
+    """converged, adequate and what they rest on (module docstring), with a line per failed check."""
+    from scipy.stats import chi2
+
+    noise = noise_rms(problem.experiments)
+    parts = problem.residuals(fit.x)
+    rms, white, warnings = {}, {}, []
+    for i, axis in enumerate(("yaw", "pitch")):
+        e = [p[i] for p in parts]
+        rms[axis] = float(np.sqrt(np.mean(np.concatenate(e) ** 2)))
+        q = sum(ljung_box(x) for x in e)
+        white[axis] = float(chi2.sf(q, LAGS * len(e)))
+    near_noise = all(rms[a] <= FAR * noise[a] for a in rms)
+    converged = bool(fit.by_tolerance and (fit.stationarity <= STATIONARY or near_noise))
+    if not converged:
+        why = "its iteration limit" if not fit.by_tolerance else f"a non-stationary point ({fit.stationarity:.2g})"
+        warnings.append(
+            f"the solver stopped at {why} with the residual {max(rms[a] / noise[a] for a in rms):.3g} times the "
+            "noise: not converged — raise --max-iterations or start elsewhere"
+        )
+    adequate = True
+    for axis in ("yaw", "pitch"):
+        if not rms[axis] <= ADEQUATE * noise[axis]:
+            adequate = False
+            warnings.append(
+                f"{axis}: the residual ({rms[axis]:.3g} rad RMS) is {rms[axis] / noise[axis]:.3g} times the noise "
+                f"({noise[axis]:.3g} rad): the model does not explain the data (or the fit is in a local minimum)"
+            )
+        elif white[axis] < WHITE_P:
+            adequate = False
+            warnings.append(
+                f"{axis}: the residual is not white (Ljung-Box p = {white[axis]:.2g}): the model leaves structure "
+                "in the data unexplained, and the intervals are too narrow"
+            )
+    return {
+        "converged": converged,
+        "adequate": adequate,
+        "residual_rms": rms,
+        "noise_rms": noise,
+        "whiteness_p": white,
+        "warnings": warnings,
+    }
+
+
+def solve(problem: Problem, plant: str, max_iterations: int = 50, starts: int = 1) -> Fit:
+    """Fit ``problem`` on ``plant`` ("analytic": scipy; "mujoco": mujoco.sysid), from up to ``starts``
+    starts (module docstring)."""
     x0 = problem.start
     r0 = problem.residual(x0)
+    best = _one(problem, plant, x0, max_iterations, float(r0 @ r0) / 2)
+    rng = np.random.default_rng(0)
+    tried = 1
+    while tried < starts and not verdict(problem, best)["adequate"]:
+        tried += 1
+        candidate = _one(problem, plant, _draw(problem, rng), max_iterations, float(r0 @ r0) / 2)
+        if candidate.cost < best.cost:
+            best = candidate
+    best.starts = tried
+    return best
+
+
+def _draw(problem: Problem, rng: np.random.Generator) -> np.ndarray:
+    """A start within the bounds: log-uniform where both bounds have the start's sign, else uniform;
+    the initial angles at their guesses."""
+    x = problem.start.copy()
+    for j, (lo, hi) in enumerate(zip(problem.lower[: len(problem.names)], problem.upper[: len(problem.names)])):
+        if lo * hi > 0:
+            a, b = sorted((abs(lo), abs(hi)))
+            x[j] = math.copysign(math.exp(rng.uniform(math.log(a), math.log(b))), lo)
+        else:
+            x[j] = rng.uniform(lo, hi)
+    return x
+
+
+def _one(problem: Problem, plant: str, x0: np.ndarray, max_iterations: int, cost_start: float) -> Fit:
     log = ""
     if plant == "mujoco":
-        x, J, iterations, message, interval, log = _sysid(problem, max_iterations)
+        x, J, iterations, message, interval, log, by_tolerance = _sysid(problem, x0, max_iterations)
     else:
-        x, J, iterations, message = _scipy(problem, max_iterations)
+        x, J, iterations, message, by_tolerance = _scipy(problem, x0, max_iterations)
         interval = None
     r = problem.residual(x)
     half, corr = statistics(r, J, x)
     if interval is not None:  # sysid's own intervals for the MuJoCo fit (the same formula: tests)
         half = interval
-    return Fit(x, half, corr, float(r0 @ r0) / 2, float(r @ r) / 2, plant, iterations, message, log)
+    rr = float(r @ r)
+    stationarity = float(np.max(np.abs(np.maximum(np.abs(x), problem.scale) * (J.T @ r)))) / max(rr, 1e-300)
+    return Fit(x, half, corr, cost_start, rr / 2, plant, iterations, message, log, by_tolerance, stationarity)
 
 
-def _scipy(problem: Problem, max_iterations: int):
+def _scipy(problem: Problem, x0: np.ndarray, max_iterations: int):
     from scipy.optimize import least_squares
 
-    x0 = problem.start
     out = least_squares(
         problem.residual,
-        x0,
+        np.clip(x0, problem.lower, problem.upper),
         bounds=(problem.lower, problem.upper),
-        x_scale=np.abs(x0),
+        x_scale=problem.scale,
         diff_step=1e-6,
         method="trf",
         max_nfev=max_iterations * (len(x0) + 1),
     )
-    return out.x, out.jac, int(out.nfev), str(out.message)
+    return out.x, out.jac, int(out.nfev), str(out.message), bool(out.status > 0)
 
 
-def _sysid(problem: Problem, max_iterations: int):
+def _sysid(problem: Problem, x0: np.ndarray, max_iterations: int):
     try:
         from mujoco import sysid
     except ImportError:  # pragma: no cover - the fit extra is part of make test
@@ -123,8 +230,8 @@ def _sysid(problem: Problem, max_iterations: int):
     if sysid is None or not hasattr(sysid, "optimize"):
         raise InputError("--plant", "a MuJoCo fit needs mujoco.sysid: pip install 'smpid-mujoco[fit]'")
     params = sysid.ParameterDict()
-    for n, x0, lo, hi in zip(problem.names, problem.start, problem.lower, problem.upper):
-        params.add(sysid.Parameter(n, x0, lo, hi))
+    for i, (v, lo, hi) in enumerate(zip(x0, problem.lower, problem.upper)):
+        params.add(sysid.Parameter(f"theta{i}", float(np.clip(v, lo, hi)), float(lo), float(hi)))
 
     def residual_fn(x, _params, **_):
         """sysid's residual signature: (x, params) -> (residuals, predictions, records); x may hold
@@ -146,7 +253,8 @@ def _sysid(problem: Problem, max_iterations: int):
     text = log.getvalue()
     last = [line for line in text.splitlines() if line.startswith("Terminated")]
     message = last[-1] if last else "mujoco.minimize.least_squares"
-    return x, J, iterations, message, np.asarray(interval, dtype=float), text
+    by_tolerance = "maximum iterations" not in message
+    return x, J, iterations, message, np.asarray(interval, dtype=float), text, by_tolerance
 
 
 def correlated_pairs(names: list[str], corr: np.ndarray) -> list[tuple[str, str, float]]:
