@@ -177,7 +177,7 @@ def _integer(value: Any, path: str, meta: dict) -> int:
     outside = (gt is not None and not value > gt) or (ge is not None and not value >= ge)
     if outside or (le is not None and not value <= le):
         unit = f" {meta['unit']}" if meta.get("unit") else ""
-        raise InputError(path, f"must be a whole number {bounds_text(meta)}{unit}, got {value}")
+        raise InputError(path, f"must be {bounds_text(meta)}{unit}, got {value}")
     return value
 
 

@@ -48,7 +48,10 @@ def _nothing_written(d):
         (["--set", "controller=1"], "controller: must be a table of fields"),
         (["--set", "params.I1=0.021"], "params.I1: = 0.021 kg*m^2 must exceed I2 + m*d^2"),
         (["--actuation", "rotor", "--set", "params.Tp=1.1"], "params.Tp: = 1.1 s must differ from the main motor lag"),
-        (["--set", "sensors.seed=9223372036854775808"], "<= 9223372036854775807, got 9223372036854775808"),
+        (
+            ["--set", "sensors.seed=9223372036854775808"],
+            "seed: must be >= 0 and <= 9223372036854775807, got 9223372036854775808",
+        ),
         (
             ["--set", "disturbance.yaw.sine_amplitude=0.01", "--set", "disturbance.yaw.sine_frequency=999"],
             "disturbance.yaw.sine_frequency: = 999 Hz is not below the control rate's Nyquist frequency 500 Hz",

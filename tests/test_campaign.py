@@ -276,11 +276,24 @@ def test_intervals_are_the_textbook_ones():
         ("[vary]\nsensors.seed = {integer = [5, 1]}", "vary.sensors.seed.integer: must be [low, high]"),
         ("[grid]\ncontroller.yaw.lam = [5, 'ten']", "grid.controller.yaw.lam: values must all be of one kind"),
         ("[set]\nrun.duration = 1.0\n[grid]\nrun.duration = [1.0]", "set.run.duration: is also drawn or crossed"),
+        ("[vary]\nparams.I1 = {uniform = [-1e308, 1e308]}", "vary.params.I1.uniform: high - low must be a finite"),
+        ("[vary]\n" + "a." * 3000 + "b = {uniform = [0, 1]}", "nested too deeply"),
+        ("[vary]\ncontroller.yaw = {choice = [{lam = 5.0}, {lam = 10.0}]}", "vary.controller.yaw.choice: values must"),
+        (
+            "cases = 10000000\n[grid]\ncontroller.yaw.lam = [1.0, 2.0]",
+            "cases: x the grid's 2 points is 20,000,000 runs",
+        ),
+        ("base = 'missing.toml'", "base: no such scenario file: "),
     ],
 )
 def test_a_bad_campaign_is_exit_2_with_one_line_and_nothing_written(tmp_path, change, says):
     (tmp_path / "base.toml").write_text(BASE)
-    text = 'base = "base.toml"\n' + ("" if change.startswith("cases") else "cases = 3\n") + change + "\n"
+    text = (
+        ("" if change.startswith("base") else 'base = "base.toml"\n')
+        + ("" if change.startswith("cases") else "cases = 3\n")
+        + change
+        + "\n"
+    )
     (tmp_path / "bad.toml").write_text(text)
     code, _, err = run_cli("sweep", tmp_path / "bad.toml", "--out", tmp_path / "out")
     assert code == 2
@@ -362,3 +375,70 @@ def test_the_worst_runs_are_failures_first_then_the_largest_error():
     })  # fmt: skip
     assert worst_runs(table, 7) == [3, 1, 4, 2, 6, 5, 0]
     assert worst_runs(table, 2) == [3, 1]
+
+
+# ---- resuming only the same campaign; one sweep at a time; refused draws ----
+def test_an_edited_base_or_a_lost_campaign_toml_never_mixes_campaigns(tmp_path):
+    """The resume key covers the base scenario's every field and lives with each shard: editing the base
+    file between two sweeps into one DIR is another campaign (refused), and so is another campaign run
+    into a DIR whose campaign.toml was deleted (its shards are never taken)."""
+    path = write(tmp_path, cases=4, shard=2)
+    out = tmp_path / "out"
+    sweep(load_campaign(path), out, engine_name="serial", quiet=True, report=False)
+    (tmp_path / "base.toml").write_text(BASE.replace("duration = 2.0", "duration = 2.5"))
+    code, _, err = run_cli("sweep", path, "--out", out, "--engine", "serial", "--quiet")
+    assert code == 2
+    one_line_error(err, "holds the shards of another campaign (or of another base scenario")
+    (out / "campaign.toml").unlink()
+    code, _, err = run_cli("sweep", path, "--out", out, "--engine", "serial", "--quiet")
+    assert code == 2
+    one_line_error(err, "holds 4 shard(s) of another campaign (its campaign.toml is gone)")
+
+
+def test_a_second_sweep_into_a_busy_directory_is_refused_and_touches_nothing(tmp_path):
+    from smpid_mujoco.campaign.sweep import _lock
+
+    path = write(tmp_path, cases=2, shard=1)
+    out = tmp_path / "out"
+    (out / "shards").mkdir(parents=True)
+    (out / "shards" / ".shard-000000.parquet.part").write_bytes(b"another sweep's shard, in flight")
+    held = _lock(out)  # as the first sweep holds it
+    try:
+        code, _, err = run_cli("sweep", path, "--out", out, "--engine", "serial", "--quiet")
+    finally:
+        os.close(held)
+    assert code == 2
+    one_line_error(err, f"{out} is in use by another sweep (pid {os.getpid()})")
+    assert (out / "shards" / ".shard-000000.parquet.part").read_bytes() == b"another sweep's shard, in flight"
+    assert not (out / "campaign.toml").exists()
+
+
+def test_an_empty_shard_left_behind_is_run_again(tmp_path):
+    path = write(tmp_path, cases=4, shard=2)
+    out = tmp_path / "out"
+    whole = sweep(load_campaign(path), out, engine_name="serial", quiet=True, report=False).table
+    (out / "shards" / "shard-000001.parquet").write_bytes(b"")
+    again = sweep(load_campaign(path), out, engine_name="serial", quiet=True, report=False).table
+    assert again.equals(whole)
+
+
+@pytest.mark.parametrize("engine", ["serial", "batch"])
+def test_draws_that_break_a_rule_or_end_before_settling_are_refused_runs(tmp_path, engine):
+    """params.I1 ~ N(0.068, 0.06): some draws fall below the rigid-body bound I1 >= I2 + m d^2 (or below
+    0); run.duration ~ U(0.5, 2) with settle_by 1.5: some runs end before the criterion starts. Each is a
+    refused run with its reason, counted; the others run; the campaign ends normally."""
+    (tmp_path / "base.toml").write_text(BASE)
+    (tmp_path / "c.toml").write_text(
+        'base = "base.toml"\ncases = 12\nseed = 3\nworst = 0\n[vary]\nparams.I1 = {normal = [0.068, 0.06]}\n'
+        "run.duration = {uniform = [0.5, 2.0]}\n[success]\nsettle_by = 1.5\n"
+    )
+    result = sweep(load_campaign(tmp_path / "c.toml"), tmp_path / "out", engine_name=engine, quiet=True)
+    table = result.table.to_pylist()
+    reasons = [r["diverged_reason"] for r in table]
+    rule = [r for r in table if r["diverged_reason"].startswith("refused: params.I1")]
+    short = [r for r in table if "after this run's end" in r["diverged_reason"]]
+    assert rule and all(r["params.I1"] < 0.021 for r in rule)  # I2 + m d^2 of the standard model is 0.021
+    assert short and all(r["run.duration"] < 1.5 for r in short)
+    ran = [r for r in table if not r["diverged_reason"].startswith("refused")]
+    assert ran and all(r["steps"] > 0 and r["params.I1"] >= 0.021 and r["run.duration"] >= 1.5 for r in ran)
+    assert result.summary[0]["refused"] == sum(r.startswith("refused") for r in reasons)

@@ -202,7 +202,8 @@ def test_without_any_opengl_the_error_says_what_to_install():
 
     if ctypes.util.find_library("OSMesa") is not None:
         pytest.skip("this machine has OSMesa: MUJOCO_GL=osmesa renders")
-    env = {**os.environ, "MUJOCO_GL": "osmesa"}
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}  # an earlier EGL camera set it
+    env["MUJOCO_GL"] = "osmesa"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.startswith("render_mode: 'rgb_array' needs an OpenGL context: MUJOCO_GL=osmesa needs libOSMesa")
     assert out.stdout.count("\n") == 1 and "libosmesa6" in out.stdout and out.stderr == "", out

@@ -79,7 +79,7 @@ def test_plant_reference_and_run_settings_give_the_same_arrays(sets):
     "sets",
     [
         ["controller.pitch.k=1e6", "controller.pitch.lam=1e4", "run.max_abs_rate=1e4", "run.max_abs_angle=1e3"],
-        ["controller.pitch.k=1e5", "run.max_abs_angle=0.45"],
+        ["controller.pitch.k=1e4", "run.max_abs_angle=0.55", "run.duration=2"],  # |yaw| > 0.55 at t = 1.434 s
     ],
     ids=["rate", "angle"],
 )

@@ -253,14 +253,17 @@ def test_compare_reports_a_diverged_plant_and_exits_3(in_tmp):
     assert "closed-loop:paper-rotor" in out
 
 
-def test_compare_with_a_trace_of_no_rows_reports_it(in_tmp):
+def test_compare_refuses_a_start_outside_the_bounds_and_a_trace_of_no_rows_has_no_figures(in_tmp):
     code, out, err = run_cli(
         "compare", "--set", "initial.pitch=7", "--profiles", "none", "--plants", "analytic,rigid", "--json"
     )
-    assert code == 3 and "Traceback" not in err
-    report = strict_json(out)
-    assert [d["plant"] for d in report["diverged"]] == ["analytic", "rigid"]
-    assert all(p["rms"] is None for p in report["pairs"])
+    assert code == 2 and out == ""
+    one_line_error(err, "initial.pitch: = 7 is outside the run's bound run.max_abs_angle")
+    from smpid_mujoco.compare import Trace, deviation
+
+    empty = Trace("failed at reset", np.zeros(0), np.zeros(0), np.zeros(0), {})
+    full = Trace("ran", np.linspace(0, 1, 11), np.zeros(11), np.zeros(11), {})
+    assert all(v is None for d in deviation(empty, full, 1e-3).values() for v in d.values())
 
 
 # ---- live sinks: refused before the run ----

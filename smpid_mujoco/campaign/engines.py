@@ -63,6 +63,11 @@ def _pool(calls: list[tuple], workers: int | None) -> Iterator[tuple]:
                 for fut in done:
                     yield pending.pop(fut), fut.result()
         except BaseException:
+            # Ctrl-C, a signal or a failed task: stop now. shutdown() would wait for the running tasks (a
+            # batch of lanes runs for tens of seconds), and the standard library has no public way to
+            # interrupt them: the workers are killed (their partial shards were never stored).
+            for p in list(getattr(pool, "_processes", {}).values()):
+                p.kill()
             pool.shutdown(wait=True, cancel_futures=True)
             raise
 
@@ -91,8 +96,26 @@ def _in_tasks(campaign: Campaign, shards: list[int], progress, workers: int | No
 
 
 def _worker_init() -> None:
-    """A pool worker leaves Ctrl-C to the sweep, which stops the pool (no traceback from every worker)."""
+    """A pool worker leaves Ctrl-C to the sweep, which stops the pool (no traceback from every worker), and
+    dies with the sweep: if the sweep is killed (kill -9, nothing of it runs again) the system sends the
+    worker SIGKILL (Linux's PR_SET_PDEATHSIG), so no worker — and so no resource tracker, which ends when
+    its last user does — outlives it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent()
+
+
+def die_with_parent() -> None:
+    """PR_SET_PDEATHSIG = SIGKILL for this process (Linux; elsewhere nothing)."""
+    import ctypes
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    PR_SET_PDEATHSIG = 1
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() == 1:  # the parent died before the call: nothing would send the signal now
+        os._exit(1)
 
 
 def dask(
@@ -121,10 +144,7 @@ def dask(
         )
         client = Client(cluster)
     else:
-        try:
-            client = Client(address, timeout=30)
-        except (OSError, TimeoutError) as exc:
-            raise InputError("--address", f"no Dask scheduler reachable at {address} ({exc})") from None
+        client = connect(address)
     try:
         # a task is a shard of whole batches: its runs go as lanes where they can (run_rows(batch=True))
         futures = [client.submit(run_shard, campaign, j, True, pure=False, key=f"shard-{j}") for j in shards]
@@ -137,6 +157,52 @@ def dask(
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+CONNECT_SECONDS = 30.0  # a scheduler that has not answered by then is not one
+
+
+def check_address(address) -> str:
+    """A Dask scheduler's address as Dask takes it: tcp://HOST:PORT (or tls://, or HOST:PORT)."""
+    if not isinstance(address, str) or not address.strip():
+        raise InputError("--address", f"must be a Dask scheduler's address, tcp://HOST:PORT; got {address!r}")
+    a = address.strip()
+    scheme, sep, rest = a.partition("://")
+    if not sep:
+        scheme, rest = "tcp", a
+    host, colon, port = rest.rpartition(":")
+    if scheme not in ("tcp", "tls") or not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise InputError(
+            "--address", f"must be a Dask scheduler's address, tcp://HOST:PORT (a port 1..65535); got {address!r}"
+        )
+    return f"{scheme}://{rest}"
+
+
+def connect(address: str, seconds: float = CONNECT_SECONDS):
+    """A Client of the scheduler at ``address``, or an InputError within ``seconds``: Dask's own timeout
+    does not cover a peer that accepts the connection and never answers its handshake (any other TCP
+    service), and a peer that answers with something else makes it read garbage (a 3 EiB allocation was
+    seen); so the connection is made in a daemon thread, given ``seconds``, and any failure is said."""
+    import threading
+
+    from distributed import Client
+
+    address = check_address(address)
+    box: dict = {}
+
+    def attempt():
+        try:
+            box["client"] = Client(address, timeout=seconds)
+        except BaseException as exc:  # noqa: BLE001 - whatever the peer made Dask raise, said in one line
+            box["error"] = exc
+
+    t = threading.Thread(target=attempt, name="dask-connect", daemon=True)
+    t.start()
+    t.join(seconds)
+    if "client" in box:
+        return box["client"]
+    why = f"{type(box['error']).__name__}: {box['error']}" if "error" in box else f"no answer in {seconds:g} s"
+    raise InputError("--address", f"no Dask scheduler answered at {address} ({why[:200]})")
 
 
 def batch(campaign: Campaign, shards: list[int], progress: Callable[[int], None], workers: int | None = None, **_):

@@ -43,8 +43,16 @@ def run_row(campaign: Campaign, k: int, tr=None, built=None) -> dict:
     """Run k: (case, grid point) -> scenario -> simulate (or its lane ``tr`` of a batch) -> its drawn
     values, metrics and verdict. ``built``: the (scenario, drawn values) of Campaign.scenario, if made."""
     case, point = campaign.run_index(k)
-    scenario, drawn = built if built is not None else campaign.scenario(case, point)
+    if built is None:
+        built = build(campaign, case, point)
+    scenario, drawn = built
     row = {"run": k, "case": case, "grid": point, **campaign.grid_points[point], **drawn}
+    if isinstance(scenario, InputError):  # a draw that breaks a rule of the scenario: refused, counted
+        return refused(row, scenario)
+    settled = campaign.success.settled_from(scenario.run.duration)
+    if settled > scenario.run.duration:  # a drawn duration that ends before the criterion starts: not judged
+        return refused(row, InputError("success.settle_by", f"{settled:g} s is after this run's end "
+                                       f"(run.duration = {scenario.run.duration:g} s)"))  # fmt: skip
     if tr is None:
         try:
             tr = simulate(scenario)
@@ -57,6 +65,14 @@ def run_row(campaign: Campaign, k: int, tr=None, built=None) -> dict:
             row[f"{axis}.{m}"] = None if v is None else float(v)  # null in the table: no value
     row.update(judge(tr, campaign.success, scenario.run.duration))
     return row
+
+
+def build(campaign: Campaign, case: int, point: int):
+    """(scenario, drawn values) of a run, or (the InputError, the drawn values) when a draw breaks a rule."""
+    try:
+        return campaign.scenario(case, point)
+    except InputError as exc:  # the row keeps every drawn column (relative ones unresolved: None)
+        return exc, {k: (None if campaign.vary[k].kind == "relative" else v) for k, v in campaign.draws(case).items()}
 
 
 BATCH_LANES = 256  # lanes per batch: a 20 s run's lane holds 0.7 MB
@@ -81,9 +97,11 @@ def run_rows(campaign: Campaign, runs: range, batch: bool = False) -> list[dict]
 
     lanes: dict[int, object] = {}
     groups: dict[tuple, list[int]] = {}
-    built = {k: campaign.scenario(*campaign.run_index(k)) for k in runs}
-    scenarios = {k: b[0] for k, b in built.items()}
+    built = {k: build(campaign, *campaign.run_index(k)) for k in runs}
+    scenarios = {k: b[0] for k, b in built.items() if not isinstance(b[0], InputError)}
     for k, s in scenarios.items():
+        if campaign.success.settled_from(s.run.duration) > s.run.duration:
+            continue  # refused by run_row
         if batchable(s):
             groups.setdefault(("analytic", shape(s)), []).append(k)
         elif mujoco_batchable(s):

@@ -37,6 +37,7 @@ own model (``plant.model`` chosen, then ``params.I1`` of that model's set).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 import os
@@ -56,6 +57,7 @@ from ..schema import Scenario
 DISTRIBUTIONS = ("uniform", "normal", "relative", "loguniform", "choice", "integer")
 KEYS = ("base", "cases", "seed", "shard_size", "worst", "set", "vary", "grid", "success", "name")
 MAX_CASES = 10_000_000
+MAX_RUNS = 10_000_000  # cases x grid points: a campaign's table and its shards are held and listed whole
 
 
 @dataclass(frozen=True)
@@ -106,15 +108,16 @@ class Campaign:
     worst: int = 5
     name: str = "campaign"
 
-    @property
+    @functools.cached_property
     def grid_points(self) -> list[dict[str, Any]]:
-        """Every combination of the grid's values, in file order (one empty point without a grid)."""
+        """Every combination of the grid's values, in file order (one empty point without a grid); made
+        once (each run asks for its point: a list made per call made validation quadratic in the grid)."""
         names = list(self.grid)
         return [dict(zip(names, values)) for values in itertools.product(*self.grid.values())]
 
     @property
     def runs(self) -> int:
-        return self.cases * len(self.grid_points)
+        return self.cases * grid_size(self.grid)
 
     @property
     def shards(self) -> int:
@@ -122,7 +125,7 @@ class Campaign:
 
     def run_index(self, k: int) -> tuple[int, int]:
         """Run k of the campaign: (case, grid point). Case-major, so a shard holds whole cases."""
-        g = len(self.grid_points)
+        g = grid_size(self.grid)
         return k // g, k % g
 
     def draws(self, case: int) -> dict[str, Any]:
@@ -168,7 +171,7 @@ class Campaign:
         return cache[point]
 
     def __getstate__(self) -> dict:  # the built points stay in the process that built them
-        return {k: v for k, v in self.__dict__.items() if k != "_points"}
+        return {k: v for k, v in self.__dict__.items() if k not in ("_points", "grid_points")}
 
     def to_toml_dict(self) -> dict:
         return {
@@ -183,6 +186,11 @@ class Campaign:
             "grid": {n: list(v) for n, v in self.grid.items()},
             "success": {k: v for k, v in to_dict(self.success).items() if v is not None},
         }
+
+
+def grid_size(grid: dict[str, tuple]) -> int:
+    """How many grid points: the product of the grid's lengths (without listing them)."""
+    return math.prod(len(v) for v in grid.values())
 
 
 def _value_at(data: dict, path: str, where: str) -> float:
@@ -238,6 +246,10 @@ def _distribution(name: str, spec: Any) -> Distribution:
     if kind == "choice":
         if not isinstance(args, list) or not args:
             raise InputError(where, f"choice must be a non-empty list, got {args!r}")
+        if any(isinstance(a, dict | list) for a in args):
+            raise InputError(
+                f"{where}.choice", "values must be numbers, strings or booleans (to choose tables, vary each field)"
+            )
         return Distribution(kind, tuple(args))
     if kind == "integer":
         if not isinstance(args, list) or len(args) != 2 or not all(type(x) is int for x in args) or args[0] > args[1]:
@@ -260,6 +272,8 @@ def _distribution(name: str, spec: Any) -> Distribution:
         raise InputError(f"{where}.normal", f"the standard deviation must be > 0, got {b!r}")
     if kind in ("uniform", "loguniform") and not a < b:
         raise InputError(f"{where}.{kind}", f"needs low < high, got {a!r} and {b!r}")
+    if kind == "uniform" and not math.isfinite(b - a):  # numpy draws low + (high - low) U: it must be a number
+        raise InputError(f"{where}.uniform", f"high - low must be a finite number, got {a!r} and {b!r}")
     if kind == "loguniform" and a <= 0:
         raise InputError(f"{where}.loguniform", f"needs low > 0, got {a!r}")
     return Distribution(kind, (a, b))
@@ -276,6 +290,8 @@ def from_dict(data: dict, *, where: Path | None = None) -> Campaign:
         raise InputError("base", f"must be a scenario name or file, got {base!r}")
     if isinstance(base, str) and base not in builtin_names() and where is not None and not Path(base).is_absolute():
         base = str(where / base)
+    if isinstance(base, str) and base not in builtin_names() and not Path(base).is_file():
+        raise InputError("base", f"no such scenario file: {base} (nor a built-in: {', '.join(builtin_names())})")
     cases = _integer(data, "cases", None, 1, MAX_CASES)
     seed = _integer(data, "seed", 0, 0, 2**63 - 1)
     shard_size = _integer(data, "shard_size", 256, 1, 1_000_000)
@@ -286,16 +302,23 @@ def from_dict(data: dict, *, where: Path | None = None) -> Campaign:
     vary_table = data.get("vary", {})
     if not isinstance(vary_table, dict):
         raise InputError("vary", "must be a table of field = {distribution = ...}")
-    vary = {n: _distribution(n, s) for n, s in _leaves(vary_table, "", _is_distribution).items()}
+    try:
+        vary = {n: _distribution(n, s) for n, s in _leaves(vary_table, "", _is_distribution).items()}
+    except RecursionError:
+        raise InputError("vary", "is nested too deeply: a field's dotted name has at most a few parts") from None
     set_table = data.get("set", {})
     if not isinstance(set_table, dict):
         raise InputError("set", "must be a table of field = value")
-    fixed = _leaves(set_table, "", lambda v: False)
     grid_table = data.get("grid", {})
     if not isinstance(grid_table, dict):
         raise InputError("grid", "must be a table of field = [values]")
+    try:
+        fixed = _leaves(set_table, "", lambda v: False)
+        grid_leaves = _leaves(grid_table, "", lambda v: False)
+    except RecursionError:
+        raise InputError("set", "or grid is nested too deeply: a field's dotted name has at most a few parts") from None
     grid = {}
-    for n, values in _leaves(grid_table, "", lambda v: False).items():
+    for n, values in grid_leaves.items():
         if not isinstance(values, list) or not values:
             raise InputError(f"grid.{n}", f"must be a non-empty list of values, got {values!r}")
         if n in vary:
@@ -321,6 +344,9 @@ def from_dict(data: dict, *, where: Path | None = None) -> Campaign:
     for n in fixed:
         if n in vary or n in grid:
             raise InputError(f"set.{n}", "is also drawn or crossed; a field is set, drawn or crossed")
+    runs = cases * grid_size(grid)
+    if runs > MAX_RUNS:
+        raise InputError("cases", f"x the grid's {grid_size(grid):,} points is {runs:,} runs; at most {MAX_RUNS:,}")
     campaign = Campaign(
         base=base, cases=cases, seed=seed, vary=vary, grid=grid, success=success, fixed=fixed,
         shard_size=shard_size, worst=worst, name=name,
@@ -337,14 +363,33 @@ def check(campaign: Campaign) -> None:
             for value in dist.args:
                 one = dataclasses.replace(campaign, vary={**campaign.vary, name: Distribution("choice", (value,))})
                 for point in range(len(one.grid_points)):
-                    one.scenario(0, point)
+                    _a_valid_case(one, point)
     for point in range(len(campaign.grid_points)):
-        scenario, _ = campaign.scenario(0, point)
-        if campaign.success.settled_from(scenario.run.duration) > scenario.run.duration:
+        scenario = _a_valid_case(campaign, point)
+        drawn = "run.duration" in campaign.vary  # then each run that ends too soon is refused (run.run_row)
+        if not drawn and campaign.success.settled_from(scenario.run.duration) > scenario.run.duration:
             raise InputError(
                 "success.settle_by",
                 f"{campaign.success.settle_by:g} s is after the run's end ({scenario.run.duration:g} s)",
             )
+
+
+PROBE_CASES = 20  # cases tried before a grid point's error counts as the campaign's, not one draw's
+
+
+def _a_valid_case(campaign: Campaign, point: int) -> Scenario:
+    """The scenario of the first of the first PROBE_CASES cases that builds: an error every one of them
+    meets is the campaign's (a field that does not exist, a value out of bounds); one that only some draws
+    meet is those runs' (each a refused run, counted in the summary)."""
+    first = None
+    for case in range(min(campaign.cases, PROBE_CASES)):
+        try:
+            return campaign.scenario(case, point)[0]
+        except InputError as exc:
+            if not campaign.vary:
+                raise
+            first = first or exc
+    raise first
 
 
 def load_campaign(path: str | Path) -> Campaign:

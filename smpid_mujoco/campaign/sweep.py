@@ -1,14 +1,21 @@
 """``sweep``: a campaign run into a directory, resumable.
 
-DIR holds ``campaign.toml`` (the resolved campaign and the versions that ran it), ``shards/`` (one
-parquet file per finished shard, each written atomically), and at the end ``cases.parquet`` (every
-shard's rows in run order), ``summary.md``, ``summary.png`` and ``worst.rrd`` (smpid_mujoco.campaign.report).
-The same command on the same DIR after Ctrl-C, kill -9 or a lost worker runs only the shards that are
-missing and gives the same table. A DIR that holds another campaign (or other versions) is refused.
+DIR holds ``campaign.toml`` (the resolved campaign, the base scenario as resolved, the versions that ran
+it, and their key), ``shards/`` (one parquet file per finished shard, each written atomically, each
+carrying the key in its metadata), and at the end ``cases.parquet`` (every shard's rows in run order),
+``summary.md``, ``summary.png`` and ``worst.rrd`` (smpid_mujoco.campaign.report). The same command on the
+same DIR after Ctrl-C, kill -9 or a lost worker runs only the shards that are missing and gives the same
+table. The key covers everything that decides a run — the campaign's layers, the base scenario's every
+field (an edited base file is another campaign), the versions — and lives with each shard, so a shard of
+another campaign is never taken, even with campaign.toml gone; a DIR that holds another campaign is
+refused; an empty or unreadable shard is run again. One sweep at a time holds DIR (shards/.sweep.lock, freed
+by the system when its process ends, also by kill -9): a second one is refused and touches nothing.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import sys
 import tomllib
@@ -21,6 +28,7 @@ from .. import __version__
 from ..config import dict_to_toml
 from ..errors import InputError, OutputError
 from ..outputs import Output
+from ..schema import Scenario
 from .engines import engine
 from .spec import Campaign, load_campaign
 
@@ -35,14 +43,31 @@ class CampaignResult:
 
 
 def _resolved(campaign: Campaign) -> dict:
+    """Everything that decides the campaign's runs (module docstring), as TOML-able data."""
+    import numpy
+
+    from ..config import to_dict
+    from ..scenarios import load
+
     return {
         "campaign": campaign.to_toml_dict(),
-        "versions": {"smpid-mujoco": __version__, "mujoco": mujoco.__version__},
+        "base_scenario": to_dict(load(campaign.base) if not isinstance(campaign.base, Scenario) else campaign.base),
+        "versions": {"smpid-mujoco": __version__, "mujoco": mujoco.__version__, "numpy": numpy.__version__},
     }
 
 
+def campaign_key(resolved: dict) -> str:
+    """The key of a resolved campaign: SHA-256 of its canonical JSON."""
+    text = json.dumps(resolved, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+KEY = b"smpid-mujoco.campaign-key"
+LOCK = ".sweep.lock"  # in shards/: who holds DIR  # the parquet metadata entry of a shard
+
+
 class Store:
-    """DIR's shards: which are done, and writing one atomically."""
+    """DIR's shards: which are done (of this campaign's key), and writing one atomically; DIR's lock."""
 
     def __init__(self, out: Path, campaign: Campaign):
         self.out, self.campaign = out, campaign
@@ -51,36 +76,76 @@ class Store:
             self.shards.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise InputError("--out", f"cannot make {self.shards}: {exc.strerror}") from None
+        self._lock = _lock(out)
         resolved = _resolved(campaign)
+        self.key = campaign_key(resolved)
+        resolved["key"] = self.key
         record = out / "campaign.toml"
         if record.exists():
             try:
-                previous = tomllib.loads(record.read_text())
+                previous = tomllib.loads(record.read_text()).get("key")
             except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
                 previous = None
-            if previous != resolved:
+            if previous != self.key:
+                self.close()
                 raise InputError(
                     "--out",
-                    f"{out} holds the shards of another campaign (or of other versions; see its campaign.toml); "
-                    "give another directory, or remove it to start over",
+                    f"{out} holds the shards of another campaign (or of another base scenario or other versions; see "
+                    "its campaign.toml); give another directory, or remove it to start over",
                 )
         else:
+            foreign = [p for p in self.shards.glob("shard-*.parquet") if self._key_of(p) not in (None, self.key)]
+            if foreign:
+                self.close()
+                raise InputError(
+                    "--out", f"{out} holds {len(foreign)} shard(s) of another campaign (its campaign.toml is gone); "
+                    "give another directory, or remove it to start over",
+                )  # fmt: skip
             Output(record, "--out").write_text(dict_to_toml(resolved))
 
-        for stale in self.shards.glob(".*.part"):  # a shard half-written when a run was killed
+        for stale in self.shards.glob(".*.part"):  # a shard half-written when a run was killed (the lock is ours)
             stale.unlink(missing_ok=True)
+
+    def close(self) -> None:
+        """Free DIR's lock (the file goes first, so that the directory is left as the campaign's alone)."""
+        if self._lock is not None:
+            (self.shards / LOCK).unlink(missing_ok=True)
+            os.close(self._lock)
+            self._lock = None
 
     def path(self, shard: int) -> Path:
         return self.shards / f"shard-{shard:06d}.parquet"
 
+    @staticmethod
+    def _key_of(path: Path) -> str | None:
+        """The campaign key a shard was written for; None for an empty or unreadable file."""
+        import pyarrow.parquet as pq
+
+        try:
+            meta = pq.read_schema(path).metadata or {}
+        except (OSError, ValueError):  # pyarrow's ArrowInvalid is a ValueError: empty, truncated, not parquet
+            return None
+        key = meta.get(KEY)
+        return key.decode() if key is not None else ""
+
     def done(self) -> set[int]:
-        return {j for j in range(self.campaign.shards) if self.path(j).exists()}
+        """The shards of this campaign that are complete; any other file in their place is run again."""
+        done = set()
+        for j in range(self.campaign.shards):
+            p = self.path(j)
+            if p.exists():
+                if self._key_of(p) == self.key:
+                    done.add(j)
+                else:
+                    p.unlink(missing_ok=True)
+        return done
 
     def write(self, shard: int, rows: list[dict]) -> None:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
         table = pa.Table.from_pylist(rows)
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), KEY: self.key.encode()})
         Output(self.path(shard), "--out").write(lambda f: pq.write_table(table, f), binary=True)
 
     def table(self):
@@ -107,12 +172,41 @@ def sweep(
     run_engine = engine(engine_name)
     if address is not None and engine_name != "dask":
         raise InputError("--address", "is for --engine dask")
+    if address is not None:
+        from .engines import check_address
+
+        check_address(address)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"{out} is not a directory")
     if workers is not None and workers < 1:
         raise InputError("--workers", f"must be >= 1, got {workers}")
     store = Store(out, campaign)
+    try:
+        return _run(campaign, store, out, run_engine, workers, address, quiet, report)
+    finally:
+        store.close()
+
+
+def _lock(out: Path) -> int:
+    """DIR/shards/.sweep.lock held exclusively (flock: freed by the system when the process ends, however)."""
+    import fcntl
+
+    path = out / "shards" / LOCK
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.read(fd, 64).decode(errors="replace").strip() or "?"
+        os.close(fd)
+        raise InputError("--out", f"{out} is in use by another sweep (pid {holder}); wait for it, or give another "
+                         "directory") from None  # fmt: skip
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())
+    return fd
+
+
+def _run(campaign, store, out, run_engine, workers, address, quiet, report) -> CampaignResult:
     for name in ("cases.parquet", "summary.md", "summary.png", "worst.rrd"):
         Output(out / name, "--out").discard()  # each name checked (and the directory writable) before the run
     done = store.done()
