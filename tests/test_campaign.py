@@ -442,3 +442,90 @@ def test_draws_that_break_a_rule_or_end_before_settling_are_refused_runs(tmp_pat
     ran = [r for r in table if not r["diverged_reason"].startswith("refused")]
     assert ran and all(r["steps"] > 0 and r["params.I1"] >= 0.021 and r["run.duration"] >= 1.5 for r in ran)
     assert result.summary[0]["refused"] == sum(r.startswith("refused") for r in reasons)
+
+
+@pytest.mark.parametrize(
+    "address, says",
+    [("bogus", "--address: must be a Dask scheduler's address, tcp://HOST:PORT"),
+     ("", "--address: must be a Dask scheduler's address"),
+     ("http://127.0.0.1:8787", "--address: must be a Dask scheduler's address, tcp://HOST:PORT"),
+     ("tcp://127.0.0.1:99999", "(a port 1..65535)")],
+)  # fmt: skip
+def test_a_dask_address_that_is_not_one_is_refused_before_anything(tmp_path, address, says):
+    path = write(tmp_path, cases=2)
+    code, _, err = run_cli("sweep", path, "--out", tmp_path / "out", "--engine", "dask", "--address", address)
+    assert code == 2
+    one_line_error(err, says)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_peer_that_is_not_a_dask_scheduler_is_said_within_the_time_given(tmp_path):
+    """A TCP service on 127.0.0.1 that accepts and never speaks Dask's protocol (Dask's own timeout does
+    not cover it): an InputError naming --address once the time given has passed — here 2 s."""
+    import socket
+
+    from smpid_mujoco.campaign.engines import connect
+    from smpid_mujoco.errors import InputError
+
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        port = server.getsockname()[1]
+        with pytest.raises(InputError) as exc:
+            connect(f"tcp://127.0.0.1:{port}", seconds=2.0)
+    assert str(exc.value).startswith(f"--address: no Dask scheduler answered at tcp://127.0.0.1:{port}")
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{task}/children") as f:
+                kids += [int(k) for k in f.read().split()]
+        except FileNotFoundError:  # a thread that ended meanwhile
+            continue
+    return kids
+
+
+@pytest.mark.parametrize("how", ["SIGKILL", "SIGINT"])
+def test_the_pools_workers_end_with_the_sweep(tmp_path, how):
+    """A local-engine sweep with two workers running: kill -9 of the sweep (its workers die with it:
+    PR_SET_PDEATHSIG), or Ctrl-C (exit 130, the workers killed rather than waited for). Every worker
+    process ends; none is left reparented to init."""
+    import select
+
+    path = write(tmp_path, cases=400, shard=100)
+    args = [sys.executable, "-m", "smpid_mujoco", "sweep", str(path), "--out", "out", "--workers", "2", "--quiet"]
+    proc = subprocess.Popen(args, cwd=tmp_path, stderr=subprocess.PIPE, text=True, **INTERRUPTIBLE)
+    try:
+
+        def workers():
+            kids = [
+                k
+                for k in _children(proc.pid)
+                if "multiprocessing" in _cmdline(k) and "resource_tracker" not in _cmdline(k)
+            ]
+            return kids if len(kids) >= 2 else None
+
+        kids = wait_until(proc, workers, "two workers were started")
+        watches = [os.pidfd_open(k) for k in kids]
+        proc.send_signal(signal.SIGKILL if how == "SIGKILL" else signal.SIGINT)
+        code = proc.wait(timeout=120)
+        if how == "SIGINT":
+            assert code == 130, proc.stderr.read()
+        for w in watches:
+            ended, _, _ = select.select([w], [], [], 120)
+            assert ended, "a worker outlived the sweep"
+            os.close(w)
+    finally:
+        proc.kill()
+        proc.wait()
+        proc.stderr.close()
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            return f.read().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""

@@ -261,7 +261,8 @@ def replay_worst(campaign: Campaign, table, out: Path) -> list[int]:
                 scenario, name=f"{campaign.name}: run {k} (case {case}, {_label(campaign, point)})"
             )
             parts.append(str(Path(tmp) / f"run-{k}.rrd"))
-            simulate(named, recorder=RerunRecorder(rrd=parts[-1]))
+            # each part is a file of --out's (a full disk while writing one names --out, not a --rrd sweep lacks)
+            simulate(named, recorder=RerunRecorder(rrd=Output(parts[-1], "--out")))
         f = target.open(binary=True)
         f.close()
         merged = subprocess.run(

@@ -356,17 +356,26 @@ def from_dict(data: dict, *, where: Path | None = None) -> Campaign:
 
 
 def check(campaign: Campaign) -> None:
-    """Every grid point's scenario with the first case's draws, and the run's length against success:
-    a field that does not exist or a value out of its bounds is found before anything runs."""
-    for name, dist in campaign.vary.items():  # every value a choice can take, with case 0's other draws
+    """Each value the campaign can give a field — every grid value (the other grid fields at their
+    first), every choice — with the first cases' draws, and the run's length against success: a field
+    that does not exist or a value out of its bounds is found before anything runs. Linear in the values,
+    not in the grid's points (a 10^6-point grid is checked in 10^6 / its width builds); a rule that only
+    some combinations or draws break makes those runs refused runs (run.run_row), counted."""
+    first = {n: (v[0],) for n, v in campaign.grid.items()}
+    probes = [dataclasses.replace(campaign, grid=first)]
+    for name, values in campaign.grid.items():
+        probes += [dataclasses.replace(campaign, grid={**first, name: (v,)}) for v in values[1:]]
+    for name, dist in campaign.vary.items():  # every value a choice can take, with the first cases' other draws
         if dist.kind == "choice" and len(dist.args) > 1:
             for value in dist.args:
-                one = dataclasses.replace(campaign, vary={**campaign.vary, name: Distribution("choice", (value,))})
-                for point in range(len(one.grid_points)):
-                    _a_valid_case(one, point)
-    for point in range(len(campaign.grid_points)):
-        scenario = _a_valid_case(campaign, point)
-        drawn = "run.duration" in campaign.vary  # then each run that ends too soon is refused (run.run_row)
+                probes.append(
+                    dataclasses.replace(
+                        campaign, grid=first, vary={**campaign.vary, name: Distribution("choice", (value,))}
+                    )
+                )
+    drawn = "run.duration" in campaign.vary  # then each run that ends too soon is refused (run.run_row)
+    for one in probes:
+        scenario = _a_valid_case(one, 0)
         if not drawn and campaign.success.settled_from(scenario.run.duration) > scenario.run.duration:
             raise InputError(
                 "success.settle_by",
