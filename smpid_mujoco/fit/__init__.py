@@ -142,8 +142,11 @@ def setup(
     exps = [e if isinstance(e, Experiment) else read_experiment(*e) for e in experiments]
     if not exps:
         raise InputError("--inputs", "give at least one experiment (--inputs U.csv --measured Y.csv)")
+    from ..loop import validate
+
     for e in exps:
         check_units(e, base)
+        validate(base, e.inputs)  # voltages beyond the model's limits: said now, naming the file
     return Problem(base, names, read_bounds(data, base, names), exps, base_friction=own_friction)
 
 

@@ -78,6 +78,9 @@ def _check_clocks(exp: Experiment, inputs_path: str, measured_path: str, option:
         )
 
 
+VOLTAGE_LIMITS = ("u_max", "u_tail_max", "u_main_max")  # limits on the controller's command, not dynamics
+
+
 def fit_parameters(scenario: Scenario, names: list[str]) -> list[str]:
     """The names checked against the model's parameter set: each once, each a number."""
     fields = {f.name: f for f in dataclasses.fields(scenario.params)}
@@ -87,6 +90,11 @@ def fit_parameters(scenario: Scenario, names: list[str]) -> list[str]:
         raise InputError("--params", "name each parameter once")
     numbers = [n for n, f in fields.items() if isinstance(getattr(scenario.params, n), float)]
     for n in names:
+        if n in VOLTAGE_LIMITS and n in numbers:
+            raise InputError(
+                "--params", f"{n} has no effect on an open-loop fit: the voltages are given, not limited by it "
+                "(a log whose voltages exceed it is refused as it is read)",
+            )  # fmt: skip
         if n not in fields or n not in numbers:
             raise InputError(
                 "--params", f"the {scenario.plant.model} model has no parameter {n!r}; allowed: {', '.join(numbers)}"
