@@ -529,3 +529,11 @@ def _cmdline(pid: int) -> str:
             return f.read().replace(b"\0", b" ").decode(errors="replace")
     except OSError:
         return ""
+
+
+def test_the_summary_line_lists_only_the_files_written(tmp_path):
+    path = write(tmp_path, cases=2, worst=0)
+    code, out, err = run_cli("sweep", path, "--out", tmp_path / "out", "--engine", "serial")
+    assert code == 0, err
+    line = out.strip().splitlines()[-1]
+    assert line.endswith("cases.parquet, summary.md, summary.png") and not (tmp_path / "out" / "worst.rrd").exists()

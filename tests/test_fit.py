@@ -253,3 +253,19 @@ def test_excite_runs_on_a_torque_scenario_in_rotor_actuation(tmp_path):
     code, out, err = run_cli("excite", "--scenario", "paper", "--out", tmp_path / "u.csv", "--duration", "2")
     assert code == 0, err
     assert (tmp_path / "u.csv").read_text().startswith("t,u_main,u_tail\n")
+
+
+def test_a_parameter_set_the_model_refuses_is_a_residual_as_far_off_as_can_be(excitation):
+    """The standard model refuses I1 < I2 + m d^2 (0.021 here). A theta below that rule (where a solver may
+    step inside bounds that reach below it) is a residual of 1e3 rad at every sample — the solver steps
+    back — not an error that ends the fit halfway; a valid theta is the ordinary residual."""
+    from smpid_mujoco.fit import setup
+
+    exp, _ = measured(excitation, "analytic")
+    problem = setup([exp], params="I1", bounds={"I1": [0.005, 0.1]})
+    theta = problem.start.copy()
+    theta[0] = 0.015
+    r = problem.residual(theta)
+    assert r.shape == (2 * len(exp.t),) and np.all(r == 1e3)
+    theta[0] = 0.068
+    assert np.max(np.abs(problem.residual(theta))) < 1.0
