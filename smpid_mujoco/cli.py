@@ -407,13 +407,7 @@ def cmd_compare(args) -> int:
     scenario = _scenario_from_args(args)
     if plants and "second-order" in plants and scenario.plant.actuation != "torque":
         raise InputError("--plants", "the second-order plant takes accelerations; compare it in torque actuation")
-    inputs = read_inputs(args.inputs) if args.inputs else None
-    measured = read_measured(args.measured) if args.measured else None
-    outs = _outputs(
-        args,
-        (("report", "--report"), ("rrd", "--rrd")),
-        [("--inputs", args.inputs), ("--measured", args.measured), *_read_by(args.scenario, scenario)],
-    )
+    inputs, measured, outs = _comparison_files(args, scenario, read_measured)
     result = compare(
         scenario,
         plants=plants,
@@ -449,6 +443,18 @@ def _profiles_and_tolerance(args, allowed: tuple[str, ...]) -> tuple[str, ...]:
     return profiles
 
 
+def _comparison_files(args, scenario, read_measured):
+    """A comparison's --inputs and --measured, read, and its outputs reserved (none naming an input)."""
+    inputs = read_inputs(args.inputs) if args.inputs else None
+    measured = read_measured(args.measured) if args.measured else None
+    outs = _outputs(
+        args,
+        (("report", "--report"), ("rrd", "--rrd")),
+        [("--inputs", args.inputs), ("--measured", args.measured), *_read_by(args.scenario, scenario)],
+    )
+    return inputs, measured, outs
+
+
 def _compare_models(args, compare_models, read_measured, profiles: tuple[str, ...]) -> int:
     models = tuple(m.strip() for m in args.models.split(",") if m.strip())
     # a comparison of models fixes the plant (analytic), the actuation (rotor) and the model per trace
@@ -459,13 +465,7 @@ def _compare_models(args, compare_models, read_measured, profiles: tuple[str, ..
     if args.duration is not None:
         overrides.append({"run": {"duration": args.duration}})
     scenario = load(args.scenario, overrides)
-    inputs = read_inputs(args.inputs) if args.inputs else None
-    measured = read_measured(args.measured) if args.measured else None
-    outs = _outputs(
-        args,
-        (("report", "--report"), ("rrd", "--rrd")),
-        [("--inputs", args.inputs), ("--measured", args.measured), *_read_by(args.scenario, scenario)],
-    )
+    inputs, measured, outs = _comparison_files(args, scenario, read_measured)
     plants = ("analytic",) if args.plants is None else tuple(p.strip() for p in args.plants.split(",") if p.strip())
     for p in plants:
         if p not in PLANTS:

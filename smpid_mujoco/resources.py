@@ -20,21 +20,20 @@ def model_file(name: str = "trms.xml") -> Traversable:
     return _DATA / "models" / name
 
 
-def scenario_files() -> dict[str, Traversable]:
-    """The built-in scenario files of ``scenarios/``, by name (the file's stem, '_' read as '-')."""
-    folder = _DATA / "scenarios"
+def _named(folder: str) -> dict[str, Traversable]:
+    """The TOML files of a data folder, by name (the file's stem, '_' read as '-')."""
     return {
         f.name[: -len(".toml")].replace("_", "-"): f
-        for f in sorted(folder.iterdir(), key=lambda f: f.name)
+        for f in sorted((_DATA / folder).iterdir(), key=lambda f: f.name)
         if f.name.endswith(".toml")
     }
+
+
+def scenario_files() -> dict[str, Traversable]:
+    """The built-in scenario files of ``scenarios/``, by name."""
+    return _named("scenarios")
 
 
 def campaign_files() -> dict[str, Traversable]:
-    """The campaigns of ``campaigns/`` (the README's studies), by name (the file's stem, '_' read as '-')."""
-    folder = _DATA / "campaigns"
-    return {
-        f.name[: -len(".toml")].replace("_", "-"): f
-        for f in sorted(folder.iterdir(), key=lambda f: f.name)
-        if f.name.endswith(".toml")
-    }
+    """The campaigns of ``campaigns/`` (the README's studies), by name."""
+    return _named("campaigns")

@@ -83,3 +83,17 @@ def wait_for_line(stream, needle: str) -> str:
         if needle in line:
             return line
     raise AssertionError(f"{needle!r} never appeared")
+
+
+def children(pid: int) -> list[int]:
+    """The child processes of ``pid`` (every thread's: a pool may fork from any of them)."""
+    import os
+
+    kids = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{task}/children") as f:
+                kids += [int(k) for k in f.read().split()]
+        except FileNotFoundError:  # a thread that ended meanwhile
+            continue
+    return kids

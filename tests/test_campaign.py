@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import INTERRUPTIBLE, free_port, one_line_error, run_cli, wait_for_line, wait_until
+from conftest import INTERRUPTIBLE, children, free_port, one_line_error, run_cli, wait_for_line, wait_until
 
 from smpid_mujoco.campaign import load_campaign, sweep
 from smpid_mujoco.campaign.report import quantile_with_interval, wilson
@@ -476,17 +476,6 @@ def test_a_peer_that_is_not_a_dask_scheduler_is_said_within_the_time_given(tmp_p
     assert str(exc.value).startswith(f"--address: no Dask scheduler answered at tcp://127.0.0.1:{port}")
 
 
-def _children(pid: int) -> list[int]:
-    kids = []
-    for task in os.listdir(f"/proc/{pid}/task"):
-        try:
-            with open(f"/proc/{pid}/task/{task}/children") as f:
-                kids += [int(k) for k in f.read().split()]
-        except FileNotFoundError:  # a thread that ended meanwhile
-            continue
-    return kids
-
-
 @pytest.mark.parametrize("how", ["SIGKILL", "SIGINT"])
 def test_the_pools_workers_end_with_the_sweep(tmp_path, how):
     """A local-engine sweep with two workers running: kill -9 of the sweep (its workers die with it:
@@ -502,7 +491,7 @@ def test_the_pools_workers_end_with_the_sweep(tmp_path, how):
         def workers():
             kids = [
                 k
-                for k in _children(proc.pid)
+                for k in children(proc.pid)
                 if "multiprocessing" in _cmdline(k) and "resource_tracker" not in _cmdline(k)
             ]
             return kids if len(kids) >= 2 else None

@@ -155,13 +155,10 @@ def files(tmp_path, excitation):
     return tmp_path
 
 
-def test_fit_json_says_converged_adequate_and_each_interval(tmp_path, excitation):
-    exp, truth = measured(excitation, "analytic")
-    (tmp_path / "u.csv").write_text(to_csv(excitation))
-    write_log(tmp_path / "y.csv", exp)
+def test_fit_json_says_converged_adequate_and_each_interval(files):
     code, out, err = run_cli(
-        "fit", "--inputs", tmp_path / "u.csv", "--measured", tmp_path / "y.csv", "--params", "I1,Mg",
-        "--out", tmp_path / "fitted.toml", "--json",
+        "fit", "--inputs", files / "u.csv", "--measured", files / "y.csv", "--params", "I1,Mg",
+        "--out", files / "fitted.toml", "--json",
     )  # fmt: skip
     assert code == 0, err
     import json

@@ -16,7 +16,7 @@ import threading
 
 import numpy as np
 import pytest
-from conftest import INTERRUPTIBLE, one_line_error, run_cli, wait_until
+from conftest import INTERRUPTIBLE, children, one_line_error, run_cli, wait_until
 
 from smpid_mujoco.trajectory import Trajectory
 
@@ -305,15 +305,8 @@ def test_serve_port_out_of_range(in_tmp):
 # ---- the recording process (smpid_mujoco.recorder_process): its death and its parent's ----
 def _recording_processes(pid: int) -> list[int]:
     """The children of ``pid`` that hold the recording's temporary open (not a short-lived helper process)."""
-    kids = []
-    for task in os.listdir(f"/proc/{pid}/task"):
-        try:
-            with open(f"/proc/{pid}/task/{task}/children") as f:
-                kids += [int(k) for k in f.read().split()]
-        except FileNotFoundError:  # a thread that ended meanwhile
-            continue
     found = []
-    for kid in kids:
+    for kid in children(pid):
         try:
             links = [os.readlink(f"/proc/{kid}/fd/{fd}") for fd in os.listdir(f"/proc/{kid}/fd")]
         except OSError:  # gone meanwhile
