@@ -611,9 +611,16 @@ MUTANTS = [
     ),
     (
         M + "fit/problem.py",
-        '                "yaw": float(exp.yaw[0]),\n',
-        '                "yaw": 0.0,\n',
-        "fit: an experiment not started at its first measured yaw",
+        "                return float(theta[at]), float(theta[at + 1])",
+        "                return float(theta[at + 1]), float(theta[at])",
+        "fit: an experiment's fitted initial yaw and pitch swapped",
+        "test_fit",
+    ),
+    (
+        M + "fit/problem.py",
+        "out[axis] = float(np.sqrt(np.mean(d3 * d3) / 20.0)) if len(d3) else math.nan",
+        "out[axis] = float(np.sqrt(np.mean(d3 * d3) / 6.0)) if len(d3) else math.nan",
+        "fit: the noise estimated with the second difference's constant",
         "test_fit",
     ),
     (
