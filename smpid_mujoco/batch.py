@@ -29,9 +29,10 @@ import dataclasses
 
 import numpy as np
 
-from .batch_kernel import EXT, INDICES, LANE, LAW, mujoco_controls
+from .batch_kernel import EXT, INDICES, LANE, mujoco_controls
 from .batch_kernel import kernel as compiled
-from .controller import PID, SlidingModePID
+from .controller import SlidingModePID
+from .kernels.law import LAW
 from .loop import ClosedLoop, _failure, _left_bounds, make_plant, simulate
 from .plants.base import substeps
 from .reference import AxisReference
@@ -105,27 +106,21 @@ class _Lanes:
     """Per-lane constants and state of the law on one axis, taken from SlidingModePID objects."""
 
     def __init__(self, controllers: list[SlidingModePID]):
-        def a(f):
-            return np.array([f(c) for c in controllers], dtype=float)
-
-        self.lam, self.lam2, self.k_sum, self.phi = (
-            a(lambda c: c.lam),
-            a(lambda c: c.lam2),
-            a(lambda c: c.k_sum),
-            a(lambda c: c.phi),
-        )
-        self.eq23 = np.array([c.eq23 for c in controllers])
-        self.mp, self.md, self.mi = (a(lambda c, i=i: c.abs_max[i]) for i in range(3))
-        self.dt = a(lambda c: c.dt)
-        self.adapt = np.array([c.config.adaptation for c in controllers])
-        self.sign, self.dz, self.sigma = a(lambda c: c.sign), a(lambda c: c.dead_zone), a(lambda c: c.sigma)
-        self.gp, self.gd, self.gi = a(lambda c: c.gamma_p), a(lambda c: c.gamma_d), a(lambda c: c.gamma_i)
-        self.kp0, self.kd0, self.ki0 = a(lambda c: c.config.kp0), a(lambda c: c.config.kd0), a(lambda c: c.config.ki0)
-        self.proj = np.array([c.projection for c in controllers])
-        self.bounds = [(a(lambda c, i=i: c.bounds[i][0]), a(lambda c, i=i: c.bounds[i][1])) for i in range(3)]
-        self.freeze = np.array([c.freeze_when_saturated for c in controllers])
-        self.kp, self.kd, self.ki = a(lambda c: c.kp), a(lambda c: c.kd), a(lambda c: c.ki)
-        self.E, self.ri, self.lm = a(lambda c: c.E), a(lambda c: c.ref_integral), a(lambda c: c.lm)
+        t = _law_table(controllers)
+        col = {name: t[:, k] for k, name in enumerate(LAW)}
+        self.lam, self.lam2, self.k_sum, self.phi = col["lam"], col["lam2"], col["k_sum"], col["phi"]
+        self.eq23 = col["eq23"] != 0.0
+        self.mp, self.md, self.mi = col["mp"], col["md"], col["mi"]
+        self.dt = col["dt"]
+        self.adapt = col["adapt"] != 0.0
+        self.sign, self.dz, self.sigma = col["sign"], col["dz"], col["sigma"]
+        self.gp, self.gd, self.gi = col["gp"], col["gd"], col["gi"]
+        self.kp0, self.kd0, self.ki0 = col["kp0"], col["kd0"], col["ki0"]
+        self.proj = col["proj"] != 0.0
+        self.bounds = [(col["plo"], col["phi_hi"]), (col["dlo"], col["dhi"]), (col["ilo"], col["ihi"])]
+        self.freeze = col["freeze"] != 0.0
+        self.kp, self.kd, self.ki = col["kp"], col["kd"], col["ki"]
+        self.E, self.ri, self.lm = col["E"], col["ri"], col["lm"]
         self.e1 = self.e2 = self.s = self.xd1 = np.zeros(len(controllers))
 
     def output(self, xd1, xd2, xd2_dot, x1, x2):
@@ -252,24 +247,14 @@ def _inverse_moment(m, a, b):
 
 
 def _law_table(controllers: list[SlidingModePID]) -> np.ndarray:
-    """(lane, batch_kernel.LAW) for one axis: the law's constants and initial state, as the kernel reads them."""
-
-    def row(c: SlidingModePID | PID) -> list[float]:
-        if isinstance(c, PID):  # the law with lam = k = Lm = 0 and no adaptation is PID.output/update exactly
-            values = dict.fromkeys(LAW, 0.0)
-            values.update(dt=c.dt, freeze=c.freeze_when_saturated, kp=c.kp, kd=c.kd, ki=c.ki, E=c.E)
-            return [float(values[name]) for name in LAW]
-        (plo, phi_hi), (dlo, dhi), (ilo, ihi) = c.bounds
-        values = dict(
-            lam=c.lam, lam2=c.lam2, k_sum=c.k_sum, phi=c.phi, eq23=c.eq23, mp=c.abs_max[0], md=c.abs_max[1],
-            mi=c.abs_max[2], dt=c.dt, adapt=c.config.adaptation, sign=c.sign, dz=c.dead_zone, sigma=c.sigma,
-            gp=c.gamma_p, gd=c.gamma_d, gi=c.gamma_i, kp0=c.config.kp0, kd0=c.config.kd0, ki0=c.config.ki0,
-            proj=c.projection, plo=plo, phi_hi=phi_hi, dlo=dlo, dhi=dhi, ilo=ilo, ihi=ihi,
-            freeze=c.freeze_when_saturated, kp=c.kp, kd=c.kd, ki=c.ki, E=c.E, ri=c.ref_integral, lm=c.lm,
-        )  # fmt: skip
-        return [float(values[name]) for name in LAW]
-
-    return np.array([row(c) for c in controllers], dtype=float)
+    """(lane, kernels.law.LAW) for one axis: each controller's row (controller.law_row / pid_row) with its
+    state as it stands, as the kernel reads them."""
+    state = ("kp", "kd", "ki", "E", "ri", "lm")
+    rows = []
+    for c in controllers:
+        lm = c.lm if isinstance(c, SlidingModePID) else 0.0  # the PID's Lm is the law's 0 (it reads NaN)
+        rows.append(c.row[: len(LAW) - len(state)] + (c.kp, c.kd, c.ki, c.E, c.ref_integral, lm))
+    return np.array(rows, dtype=float)
 
 
 def _lanes_of(scenarios: list[Scenario], can_take, name: str) -> tuple[tuple, list, list]:

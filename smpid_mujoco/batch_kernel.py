@@ -13,20 +13,16 @@ from __future__ import annotations
 
 import math
 
+# the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
+# the serial controller's, compiled below
+from .kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
+from .kernels.law import output as _output
+from .kernels.law import update as _update
+
 try:
     from numba import njit
 except ImportError:  # the numpy path of batch.py runs instead
     njit = None
-
-# the columns of the law's table, per axis and lane (batch._law_table); numba reads these ints as constants
-LAW = (
-    "lam", "lam2", "k_sum", "phi", "eq23", "mp", "md", "mi", "dt", "adapt", "sign", "dz", "sigma",
-    "gp", "gd", "gi", "kp0", "kd0", "ki0", "proj", "plo", "phi_hi", "dlo", "dhi", "ilo", "ihi", "freeze",
-    "kp", "kd", "ki", "E", "ri", "lm",
-)  # fmt: skip
-(LAM, LAM2, K_SUM, PHI, EQ23, MP, MD, MI, DT, ADAPT, SIGN, DZ, SIGMA, GP, GD, GI, KP0, KD0, KI0, PROJ, PLO,
- PHI_HI, DLO, DHI, ILO, IHI, FREEZE, KP, KD, KI, E0, RI, LM) = range(len(LAW))  # fmt: skip
-
 
 # a lane's feed-forwards, motor-lag compensation and prefiltered set-points (batch._extras makes the table
 # from the lane's own actuation and reference objects; a flag or w of 0 turns each off)
@@ -116,49 +112,6 @@ def _extras(a):
         a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
         a[22], a[23], a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31], a[32],
     )  # fmt: skip
-
-
-def _output(c, kp, kd, ki, E, ri, lm, xd1, xd2, xd2_dot, x1, x2):
-    """SlidingModePID.output for one lane and axis: (v, e1, e2, s, lm)."""
-    e1 = xd1 - x1
-    e2 = xd2 - x2
-    lam = c[LAM]
-    s = e2 + 2.0 * lam * e1 + c[LAM2] * E
-    if c[EQ23] != 0.0:
-        lm = c[MP] * abs(xd1) + c[MD] * abs(xd2) + c[MI] * abs(ri)
-    ph = c[PHI]
-    if ph > 0.0:
-        switch = s / ph if -ph < s < ph else (1.0 if s > 0.0 else -1.0)
-    else:
-        switch = 0.0 if s == 0.0 else (1.0 if s > 0.0 else -1.0)
-    u_pid = kp * e1 + kd * e2 + ki * E
-    u_r = xd2_dot + 2.0 * lam * e2 + c[LAM2] * e1 + (c[K_SUM] + lm) * switch
-    return u_pid + u_r, e1, e2, s, lm
-
-
-def _update(c, kp, kd, ki, E, ri, e1, e2, s, xd1, saturated):
-    """SlidingModePID.update for one lane and axis: (kp, kd, ki, E, ri)."""
-    dt = c[DT]
-    ri += dt * xd1
-    if saturated and c[FREEZE] != 0.0:
-        return kp, kd, ki, E, ri
-    if c[ADAPT] == 0.0:
-        return kp, kd, ki, E + dt * e1, ri
-    se = c[SIGN] * s if abs(s) >= c[DZ] else 0.0
-    sigma = c[SIGMA]
-    if sigma > 0.0:
-        kp += dt * c[GP] * (se * e1 - sigma * (kp - c[KP0]))
-        kd += dt * c[GD] * (se * e2 - sigma * (kd - c[KD0]))
-        ki += dt * c[GI] * (se * E - sigma * (ki - c[KI0]))
-    else:
-        kp += dt * c[GP] * se * e1
-        kd += dt * c[GD] * se * e2
-        ki += dt * c[GI] * se * E
-    if c[PROJ] != 0.0:
-        kp = min(max(kp, c[PLO]), c[PHI_HI])
-        kd = min(max(kd, c[DLO]), c[DHI])
-        ki = min(max(ki, c[ILO]), c[IHI])
-    return kp, kd, ki, E + dt * e1, ri
 
 
 def _voltage(m, a, b, gain, u_max):

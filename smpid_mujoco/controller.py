@@ -42,122 +42,73 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from .kernels import law
 from .schema import CONTROLLERS, AxisControllerConfig
 
 __all__ = ["CONTROLLERS", "PID", "AxisControllerConfig", "SlidingModePID", "make_axis_controller"]
 
 
+def law_row(config: AxisControllerConfig, dt: float) -> tuple[float, ...]:
+    """One axis's row of the law's constants and initial state, in kernels.law.LAW order: the one place
+    where the configuration becomes the numbers the law computes with (the serial controller and every
+    batch lane read this row)."""
+    c = config
+    (plo, phi_hi), (dlo, dhi), (ilo, ihi) = c.kp_range, c.kd_range, c.ki_range
+    mp, md, mi = (max(abs(lo), abs(hi)) for lo, hi in (c.kp_range, c.kd_range, c.ki_range))
+    values = dict(
+        lam=c.lam, lam2=c.lam * c.lam, k_sum=c.k + c.rho, phi=c.boundary_layer, eq23=c.lm_mode == "eq23",
+        mp=mp, md=md, mi=mi, dt=dt, adapt=c.adaptation, sign=1.0 if c.update_sign == "lyapunov" else -1.0,
+        dz=c.dead_zone, sigma=c.sigma, gp=c.gamma_p, gd=c.gamma_d, gi=c.gamma_i, kp0=c.kp0, kd0=c.kd0,
+        ki0=c.ki0, proj=c.projection, plo=plo, phi_hi=phi_hi, dlo=dlo, dhi=dhi, ilo=ilo, ihi=ihi,
+        freeze=c.conditional_integration, kp=c.kp0, kd=c.kd0, ki=c.ki0, E=0.0, ri=0.0, lm=c.lm,
+    )  # fmt: skip
+    return tuple(float(values[name]) for name in law.LAW)
+
+
+def pid_row(config: AxisControllerConfig, dt: float) -> tuple[float, ...]:
+    """The conventional PID baseline as the law's row (:class:`PID`): lam = k = rho = Lm = 0, no
+    adaptation, so u = kp e1 + kd e2 + ki E + xd1'' exactly; gains by pole placement, conditional
+    integration as its anti-windup."""
+    w = config.pid_bandwidth
+    values = dict.fromkeys(law.LAW, 0.0)
+    values.update(dt=dt, freeze=config.conditional_integration, kp=3.0 * w * w, kd=3.0 * w - config.pid_plant_damping,
+                  ki=w**3)  # fmt: skip
+    return tuple(float(values[name]) for name in law.LAW)
+
+
 class SlidingModePID:
-    """One axis of the self-tuning sliding-mode PID (module docstring for the law)."""
+    """One axis of the self-tuning sliding-mode PID: its row of constants (:func:`law_row`) and its state,
+    around the law of kernels/law.py (module docstring)."""
 
-    __slots__ = (
-        "config",
-        "dt",
-        "lam",
-        "two_lam",
-        "lam2",
-        "k_sum",
-        "sign",
-        "phi",
-        "dead_zone",
-        "sigma",
-        "projection",
-        "freeze_when_saturated",
-        "eq23",
-        "bounds",
-        "abs_max",
-        "gamma_p",
-        "gamma_d",
-        "gamma_i",
-        "kp",
-        "kd",
-        "ki",
-        "E",
-        "ref_integral",
-        "lm",
-        "e1",
-        "e2",
-        "s",
-        "xd1",
-    )
+    __slots__ = ("config", "dt", "row", "kp", "kd", "ki", "E", "ref_integral", "lm", "e1", "e2", "s", "xd1")
 
-    def __init__(self, config: AxisControllerConfig, dt: float):
-        c = config
-        self.config = c
+    def __init__(self, config: AxisControllerConfig, dt: float, row: tuple[float, ...] | None = None):
+        self.config = config
         self.dt = dt
-        self.lam = c.lam
-        self.two_lam = 2.0 * c.lam
-        self.lam2 = c.lam * c.lam
-        self.k_sum = c.k + c.rho  # + Lm, constant or eq. (23)
-        self.sign = 1.0 if c.update_sign == "lyapunov" else -1.0
-        self.phi = c.boundary_layer
-        self.dead_zone = c.dead_zone
-        self.sigma = c.sigma
-        self.projection = c.projection
-        self.freeze_when_saturated = c.conditional_integration
-        self.eq23 = c.lm_mode == "eq23"
-        self.bounds = (c.kp_range, c.kd_range, c.ki_range)
-        self.abs_max = tuple(max(abs(lo), abs(hi)) for lo, hi in self.bounds)
-        self.gamma_p, self.gamma_d, self.gamma_i = c.gamma_p, c.gamma_d, c.gamma_i
+        self.row = law_row(config, dt) if row is None else row
         self.reset()
 
     def reset(self) -> None:
-        c = self.config
-        self.kp, self.kd, self.ki = c.kp0, c.kd0, c.ki0
-        self.E = 0.0
-        self.ref_integral = 0.0
-        self.lm = c.lm
+        r = self.row
+        self.kp, self.kd, self.ki = r[law.KP], r[law.KD], r[law.KI]
+        self.E = self.ref_integral = 0.0
+        self.lm = r[law.LM]
         self.e1 = self.e2 = self.s = self.xd1 = 0.0
 
     def output(self, xd1: float, xd2: float, xd2_dot: float, x1: float, x2: float) -> float:
-        """u at this sample [rad/s^2], from the reference (xd1, xd1', xd1'') and x."""
-        e1 = xd1 - x1
-        e2 = xd2 - x2
-        E = self.E
-        lam = self.lam
-        s = e2 + 2.0 * lam * e1 + self.lam2 * E
-        self.e1, self.e2, self.s, self.xd1 = e1, e2, s, xd1
-        if self.eq23:
-            mp, md, mi = self.abs_max
-            self.lm = mp * abs(xd1) + md * abs(xd2) + mi * abs(self.ref_integral)
-        phi = self.phi
-        if phi > 0.0:
-            switch = s / phi if -phi < s < phi else (1.0 if s > 0.0 else -1.0)
-        else:
-            switch = 0.0 if s == 0.0 else (1.0 if s > 0.0 else -1.0)
-        u_pid = self.kp * e1 + self.kd * e2 + self.ki * E
-        u_r = xd2_dot + 2.0 * lam * e2 + self.lam2 * e1 + (self.k_sum + self.lm) * switch
-        return u_pid + u_r
+        """u at this sample [rad/s^2], from the reference (xd1, xd1', xd1'') and x (kernels.law.output)."""
+        u, self.e1, self.e2, self.s, self.lm = law.output(
+            self.row, self.kp, self.kd, self.ki, self.E, self.ref_integral, self.lm, xd1, xd2, xd2_dot, x1, x2
+        )
+        self.xd1 = xd1
+        return u
 
     def update(self, saturated: bool = False) -> None:
-        """Advance E, the reference integral and the gains by one sample."""
-        dt = self.dt
-        self.ref_integral += dt * self.xd1
-        if saturated and self.freeze_when_saturated:
-            return
-        e1, e2, E, s = self.e1, self.e2, self.E, self.s
-        if not self.config.adaptation:
-            self.E = E + dt * e1
-            return
-        se = self.sign * s if abs(s) >= self.dead_zone else 0.0
-        kp, kd, ki = self.kp, self.kd, self.ki
-        sigma = self.sigma
-        if sigma > 0.0:
-            c = self.config
-            kp += dt * self.gamma_p * (se * e1 - sigma * (kp - c.kp0))
-            kd += dt * self.gamma_d * (se * e2 - sigma * (kd - c.kd0))
-            ki += dt * self.gamma_i * (se * E - sigma * (ki - c.ki0))
-        else:
-            kp += dt * self.gamma_p * se * e1
-            kd += dt * self.gamma_d * se * e2
-            ki += dt * self.gamma_i * se * E
-        if self.projection:
-            (plo, phi_), (dlo, dhi), (ilo, ihi) = self.bounds
-            kp = min(max(kp, plo), phi_)
-            kd = min(max(kd, dlo), dhi)
-            ki = min(max(ki, ilo), ihi)
-        self.kp, self.kd, self.ki = kp, kd, ki
-        self.E = E + dt * e1
+        """Advance E, the reference integral and the gains by one sample (kernels.law.update)."""
+        self.kp, self.kd, self.ki, self.E, self.ref_integral = law.update(
+            self.row, self.kp, self.kd, self.ki, self.E, self.ref_integral, self.e1, self.e2, self.s, self.xd1,
+            saturated,
+        )  # fmt: skip
 
 
 class PID:
@@ -167,30 +118,35 @@ class PID:
     loop s^3 + (kd + a) s^2 + kp s + ki = (s + w)^3 gives kp = 3 w^2, kd = 3 w - a,
     ki = w^3, with w = ``pid_bandwidth`` and a = ``pid_plant_damping`` (0: the paper's
     unit-gain plant; B1/I for a TRMS axis). ``conditional_integration`` is its anti-windup.
-    The same attributes as :class:`SlidingModePID` (s and Lm are NaN: it has neither).
+    It is the law of kernels/law.py with the row of :func:`pid_row`; the same attributes as
+    :class:`SlidingModePID` (s and Lm, which it has not, read NaN).
     """
 
-    __slots__ = ("config", "dt", "kp", "kd", "ki", "E", "e1", "s", "lm", "freeze_when_saturated")
+    __slots__ = ("config", "dt", "row", "kp", "kd", "ki", "E", "ref_integral", "e1", "e2", "xd1", "_s")
+    s = lm = float("nan")
 
     def __init__(self, config: AxisControllerConfig, dt: float):
-        w = config.pid_bandwidth
         self.config, self.dt = config, dt
-        self.kp, self.kd, self.ki = 3.0 * w * w, 3.0 * w - config.pid_plant_damping, w**3
-        self.freeze_when_saturated = config.conditional_integration
-        self.s = self.lm = float("nan")
+        self.row = pid_row(config, dt)
+        r = self.row
+        self.kp, self.kd, self.ki = r[law.KP], r[law.KD], r[law.KI]
         self.reset()
 
     def reset(self) -> None:
-        self.E = self.e1 = 0.0
+        self.E = self.ref_integral = self.e1 = self.e2 = self.xd1 = self._s = 0.0
 
     def output(self, xd1: float, xd2: float, xd2_dot: float, x1: float, x2: float) -> float:
-        e1 = xd1 - x1
-        self.e1 = e1
-        return self.kp * e1 + self.kd * (xd2 - x2) + self.ki * self.E + xd2_dot
+        u, self.e1, self.e2, self._s, _ = law.output(
+            self.row, self.kp, self.kd, self.ki, self.E, self.ref_integral, 0.0, xd1, xd2, xd2_dot, x1, x2
+        )
+        self.xd1 = xd1
+        return u
 
     def update(self, saturated: bool = False) -> None:
-        if not (saturated and self.freeze_when_saturated):
-            self.E += self.dt * self.e1
+        self.kp, self.kd, self.ki, self.E, self.ref_integral = law.update(
+            self.row, self.kp, self.kd, self.ki, self.E, self.ref_integral, self.e1, self.e2, self._s, self.xd1,
+            saturated,
+        )  # fmt: skip
 
 
 DEFAULT_BOUNDARY_LAYER = 0.1  # rad/s, for the boundary-layer baseline when none is set

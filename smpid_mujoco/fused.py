@@ -26,6 +26,7 @@ import mujoco
 
 from .actuation import RotorActuation, TorqueActuation
 from .controller import SlidingModePID
+from .kernels import law
 from .plants import mujoco_plant
 from .plants.base import PlantFailure
 from .plants.mujoco_plant import MujocoPlant, _mean_moment
@@ -43,28 +44,6 @@ def fused_loop(plant, policy):
     if type(policy.yaw) is not SlidingModePID or type(policy.pitch) is not SlidingModePID:
         return None
     return _fused
-
-
-def _axis_constants(c: SlidingModePID) -> tuple:
-    return (
-        c.lam,
-        c.lam2,
-        c.k_sum,
-        c.phi,
-        c.eq23,
-        c.abs_max,
-        c.dt,
-        c.config.adaptation,
-        c.sign,
-        c.dead_zone,
-        c.sigma,
-        c.gamma_p,
-        c.gamma_d,
-        c.gamma_i,
-        (c.config.kp0, c.config.kd0, c.config.ki0),
-        c.projection,
-        c.bounds,
-    )
 
 
 def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
@@ -85,14 +64,11 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     params = p.params
     if rotor:  # RotorActuation without lag compensation: u = tau / motor gain, clipped
         main_gain, tail_gain, u_max = actuation.main_motor.gain, actuation.tail_motor.gain, actuation.u_max
-        y_freeze, p_freeze = cy.freeze_when_saturated, cp.freeze_when_saturated
         a_main, a_tail, a_lead = p._a_main, p._a_tail, p._a_lead
         g1, g2 = p._g1, p._g2
         u_main_motor, u_tail_motor = p._u_main_motor, p._u_tail_motor
-    (y_lam, y_lam2, y_ksum, y_phi, y_eq23, y_absmax, y_dt, y_adapt, y_sign, y_dz, y_sigma, y_gp, y_gd, y_gi,
-     y_k0, y_proj, y_bounds) = _axis_constants(cy)  # fmt: skip
-    (p_lam, p_lam2, p_ksum, p_phi, p_eq23, p_absmax, p_dt, p_adapt, p_sign, p_dz, p_sigma, p_gp, p_gd, p_gi,
-     p_k0, p_proj, p_bounds) = _axis_constants(cp)  # fmt: skip
+    yc, pc = cy.row, cp.row  # each axis's row of the law's constants (controller.law_row)
+    law_output, law_update = law.output, law.update
     # controller state
     y_kp, y_kd, y_ki, y_E, y_ri, y_lm = cy.kp, cy.kd, cy.ki, cy.E, cy.ref_integral, cy.lm
     p_kp, p_kd, p_ki, p_E, p_ri, p_lm = cp.kp, cp.kd, cp.ki, cp.E, cp.ref_integral, cp.lm
@@ -141,35 +117,12 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
         ry, ry_d, ry_dd = ref_yaw(t) if yaw_ref is None else yaw_ref
         rp, rp_d, rp_dd = ref_pitch(t) if pitch_ref is None else pitch_ref
 
-        # ---- SlidingModePID.output, yaw then pitch ----
-        e1 = ry - yaw
-        e2 = ry_d - yaw_rate
-        s = e2 + 2.0 * y_lam * e1 + y_lam2 * y_E
-        y_e1, y_e2, y_s, y_xd1 = e1, e2, s, ry
-        if y_eq23:
-            mp, md, mi = y_absmax
-            y_lm = mp * abs(ry) + md * abs(ry_d) + mi * abs(y_ri)
-        if y_phi > 0.0:
-            switch = s / y_phi if -y_phi < s < y_phi else (1.0 if s > 0.0 else -1.0)
-        else:
-            switch = 0.0 if s == 0.0 else (1.0 if s > 0.0 else -1.0)
-        v_yaw = (y_kp * e1 + y_kd * e2 + y_ki * y_E) + (
-            ry_dd + 2.0 * y_lam * e2 + y_lam2 * e1 + (y_ksum + y_lm) * switch
+        # ---- the law on both axes (kernels.law.output), yaw then pitch ----
+        v_yaw, y_e1, y_e2, y_s, y_lm = law_output(yc, y_kp, y_kd, y_ki, y_E, y_ri, y_lm, ry, ry_d, ry_dd, yaw, yaw_rate)
+        v_pitch, p_e1, p_e2, p_s, p_lm = law_output(
+            pc, p_kp, p_kd, p_ki, p_E, p_ri, p_lm, rp, rp_d, rp_dd, pitch, pitch_rate
         )
-        e1 = rp - pitch
-        e2 = rp_d - pitch_rate
-        s = e2 + 2.0 * p_lam * e1 + p_lam2 * p_E
-        p_e1, p_e2, p_s, p_xd1 = e1, e2, s, rp
-        if p_eq23:
-            mp, md, mi = p_absmax
-            p_lm = mp * abs(rp) + md * abs(rp_d) + mi * abs(p_ri)
-        if p_phi > 0.0:
-            switch = s / p_phi if -p_phi < s < p_phi else (1.0 if s > 0.0 else -1.0)
-        else:
-            switch = 0.0 if s == 0.0 else (1.0 if s > 0.0 else -1.0)
-        v_pitch = (p_kp * e1 + p_kd * e2 + p_ki * p_E) + (
-            rp_dd + 2.0 * p_lam * e2 + p_lam2 * e1 + (p_ksum + p_lm) * switch
-        )
+        y_xd1, p_xd1 = ry, rp
         if not isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state is no longer a number
             diverged = _not_finite(t, n, v_yaw, v_pitch)
             p._seen = (q, v)
@@ -191,7 +144,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
                 y_kp, y_kd, y_ki, p_kp, p_kd, p_ki, y_E, p_E, y_lm, p_lm, float(sat_tail), float(sat_main),
                 in_tail, in_main, mr,
             )  # fmt: skip
-            y_hold, p_hold = sat_tail and y_freeze, sat_main and p_freeze  # conditional integration
+            y_sat, p_sat = sat_tail, sat_main  # conditional integration, in the law's update
         else:
             u_tail, u_main = iy * v_yaw, ip * v_pitch  # TorqueActuation.apply, the paper's case
             # the row as the readable loop packs it (the gains and E used in the step, MujocoPlant.internal
@@ -201,53 +154,11 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
                 t, yaw, pitch, yaw_rate, pitch_rate, ry, rp, ry_d, rp_d, u_tail, u_main, v_yaw, v_pitch, y_s, p_s,
                 y_kp, y_kd, y_ki, p_kp, p_kd, p_ki, y_E, p_E, y_lm, p_lm, 0.0, 0.0, tau2, tau1, mr,
             )  # fmt: skip
-            y_hold = p_hold = False  # torque actuation never saturates
+            y_sat = p_sat = False  # torque actuation never saturates
 
-        # ---- SlidingModePID.update(saturated), yaw then pitch ----
-        y_ri += y_dt * y_xd1
-        if y_hold:
-            pass
-        elif not y_adapt:
-            y_E = y_E + y_dt * y_e1
-        else:
-            se = y_sign * y_s if abs(y_s) >= y_dz else 0.0
-            if y_sigma > 0.0:
-                kp0, kd0, ki0 = y_k0
-                y_kp += y_dt * y_gp * (se * y_e1 - y_sigma * (y_kp - kp0))
-                y_kd += y_dt * y_gd * (se * y_e2 - y_sigma * (y_kd - kd0))
-                y_ki += y_dt * y_gi * (se * y_E - y_sigma * (y_ki - ki0))
-            else:
-                y_kp += y_dt * y_gp * se * y_e1
-                y_kd += y_dt * y_gd * se * y_e2
-                y_ki += y_dt * y_gi * se * y_E
-            if y_proj:
-                (plo, phi_), (dlo, dhi), (ilo, ihi) = y_bounds
-                y_kp = min(max(y_kp, plo), phi_)
-                y_kd = min(max(y_kd, dlo), dhi)
-                y_ki = min(max(y_ki, ilo), ihi)
-            y_E = y_E + y_dt * y_e1
-        p_ri += p_dt * p_xd1
-        if p_hold:
-            pass
-        elif not p_adapt:
-            p_E = p_E + p_dt * p_e1
-        else:
-            se = p_sign * p_s if abs(p_s) >= p_dz else 0.0
-            if p_sigma > 0.0:
-                kp0, kd0, ki0 = p_k0
-                p_kp += p_dt * p_gp * (se * p_e1 - p_sigma * (p_kp - kp0))
-                p_kd += p_dt * p_gd * (se * p_e2 - p_sigma * (p_kd - kd0))
-                p_ki += p_dt * p_gi * (se * p_E - p_sigma * (p_ki - ki0))
-            else:
-                p_kp += p_dt * p_gp * se * p_e1
-                p_kd += p_dt * p_gd * se * p_e2
-                p_ki += p_dt * p_gi * se * p_E
-            if p_proj:
-                (plo, phi_), (dlo, dhi), (ilo, ihi) = p_bounds
-                p_kp = min(max(p_kp, plo), phi_)
-                p_kd = min(max(p_kd, dlo), dhi)
-                p_ki = min(max(p_ki, ilo), ihi)
-            p_E = p_E + p_dt * p_e1
+        # ---- the law's update (kernels.law.update), yaw then pitch ----
+        y_kp, y_kd, y_ki, y_E, y_ri = law_update(yc, y_kp, y_kd, y_ki, y_E, y_ri, y_e1, y_e2, y_s, y_xd1, y_sat)
+        p_kp, p_kd, p_ki, p_E, p_ri = law_update(pc, p_kp, p_kd, p_ki, p_E, p_ri, p_e1, p_e2, p_s, p_xd1, p_sat)
 
         # ---- MujocoPlant.step ----
         try:

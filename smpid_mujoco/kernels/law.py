@@ -1,0 +1,74 @@
+"""The sliding-mode self-tuning PID on one axis, at one sample: its output, then its update.
+
+Source: the paper (Proc. ISMMS 2017), eqs. (5)-(26), signs re-derived in docs/controller.md; the
+discretisation of controller.py's docstring (zero-order hold on u; forward Euler on the integrals and
+gains with the sample-n values). With e1 = xd1 - x1, e2 = xd2 - x2, E = int e1:
+
+    s     = e2 + 2 lam e1 + lam^2 E                                   eq. (7)
+    u     = kp e1 + kd e2 + ki E                                       eq. (10)
+          + xd2' + 2 lam e2 + lam^2 e1 + (k + rho + Lm) sw(s)          eqs. (17), (18), (20), (26)
+    kp'   = gamma_p (sign s e1 - sigma (kp - kp0)), likewise kd (e2), ki (E)   eq. (15), Lyapunov sign
+
+sw(s) = sgn(s), or sat(s/phi) with a boundary layer phi > 0 (Slotine & Li 1991, 7.2); Lm constant or
+eq. (23)'s bound from the known intervals; no adaptation while |s| < dead zone; projection onto the
+known intervals; nothing advances while the actuator saturates under conditional integration. The
+conventional PID baseline is this law with lam = k = rho = Lm = 0 and no adaptation (controller.pid_row).
+
+``c`` is an axis's row of constants, in LAW order (controller.law_row builds it from the config; the
+batch engine holds one per lane); the state (kp, kd, ki, E, ref integral, Lm) goes in and comes out.
+"""
+
+from __future__ import annotations
+
+# the row of an axis's constants and initial state (controller.law_row); numba reads these ints as constants
+LAW = (
+    "lam", "lam2", "k_sum", "phi", "eq23", "mp", "md", "mi", "dt", "adapt", "sign", "dz", "sigma",
+    "gp", "gd", "gi", "kp0", "kd0", "ki0", "proj", "plo", "phi_hi", "dlo", "dhi", "ilo", "ihi", "freeze",
+    "kp", "kd", "ki", "E", "ri", "lm",
+)  # fmt: skip
+(LAM, LAM2, K_SUM, PHI, EQ23, MP, MD, MI, DT, ADAPT, SIGN, DZ, SIGMA, GP, GD, GI, KP0, KD0, KI0, PROJ, PLO,
+ PHI_HI, DLO, DHI, ILO, IHI, FREEZE, KP, KD, KI, E0, RI, LM) = range(len(LAW))  # fmt: skip
+
+
+def output(c, kp, kd, ki, E, ri, lm, xd1, xd2, xd2_dot, x1, x2):
+    """u at this sample [rad/s^2] from the reference (xd1, xd1', xd1'') and the state (x1, x2):
+    (u, e1, e2, s, Lm) — the errors and s the update needs, Lm as eq. (23) has it now."""
+    e1 = xd1 - x1
+    e2 = xd2 - x2
+    lam = c[LAM]
+    s = e2 + 2.0 * lam * e1 + c[LAM2] * E
+    if c[EQ23] != 0.0:
+        lm = c[MP] * abs(xd1) + c[MD] * abs(xd2) + c[MI] * abs(ri)
+    ph = c[PHI]
+    if ph > 0.0:
+        switch = s / ph if -ph < s < ph else (1.0 if s > 0.0 else -1.0)
+    else:
+        switch = 0.0 if s == 0.0 else (1.0 if s > 0.0 else -1.0)
+    u_pid = kp * e1 + kd * e2 + ki * E
+    u_r = xd2_dot + 2.0 * lam * e2 + c[LAM2] * e1 + (c[K_SUM] + lm) * switch
+    return u_pid + u_r, e1, e2, s, lm
+
+
+def update(c, kp, kd, ki, E, ri, e1, e2, s, xd1, saturated):
+    """The integrals and gains one sample on, from this sample's values: (kp, kd, ki, E, ref integral)."""
+    dt = c[DT]
+    ri += dt * xd1
+    if saturated and c[FREEZE] != 0.0:
+        return kp, kd, ki, E, ri
+    if c[ADAPT] == 0.0:
+        return kp, kd, ki, E + dt * e1, ri
+    se = c[SIGN] * s if abs(s) >= c[DZ] else 0.0
+    sigma = c[SIGMA]
+    if sigma > 0.0:
+        kp += dt * c[GP] * (se * e1 - sigma * (kp - c[KP0]))
+        kd += dt * c[GD] * (se * e2 - sigma * (kd - c[KD0]))
+        ki += dt * c[GI] * (se * E - sigma * (ki - c[KI0]))
+    else:
+        kp += dt * c[GP] * se * e1
+        kd += dt * c[GD] * se * e2
+        ki += dt * c[GI] * se * E
+    if c[PROJ] != 0.0:
+        kp = min(max(kp, c[PLO]), c[PHI_HI])
+        kd = min(max(kd, c[DLO]), c[DHI])
+        ki = min(max(ki, c[ILO]), c[IHI])
+    return kp, kd, ki, E + dt * e1, ri

@@ -1,0 +1,70 @@
+"""The kernels (smpid_mujoco/kernels/): each written once, the compiled form equal to the plain one.
+
+The law's maths is tested through the controller that wraps it (test_controller.py: the first sample by
+hand, the boundary layer, projection; test_lyapunov.py: V never rises with the derived sign;
+test_models_and_options.py: sigma-modification, the PID's closed-loop poles). Here: ``jit(f)`` equals
+``f`` bit for bit on random rows and states — every option of the law drawn — so the batch engine's
+compiled lanes compute what the serial controller does, by construction and by test.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from smpid_mujoco.kernels import jit, law
+
+pytest.importorskip("numba")
+
+
+def _random_rows(rng, n):
+    """n rows in LAW order: every option on or off, constants of every sign and size the schema allows."""
+    rows = []
+    for _ in range(n):
+        lam = float(rng.uniform(0.1, 50.0))
+        lo = np.sort(rng.uniform(-10, 10, 6))
+        values = dict(
+            lam=lam, lam2=lam * lam, k_sum=float(rng.uniform(0, 5)), phi=float(rng.choice([0.0, 0.05, 0.5])),
+            eq23=float(rng.integers(2)), mp=float(rng.uniform(0, 5)), md=float(rng.uniform(0, 5)),
+            mi=float(rng.uniform(0, 5)), dt=1e-3, adapt=float(rng.integers(2)), sign=float(rng.choice([1.0, -1.0])),
+            dz=float(rng.choice([0.0, 0.05])), sigma=float(rng.choice([0.0, 0.3])), gp=float(rng.uniform(0, 3)),
+            gd=float(rng.uniform(0, 3)), gi=float(rng.uniform(0, 3)), kp0=0.1, kd0=-0.2, ki0=0.05,
+            proj=float(rng.integers(2)), plo=lo[0], phi_hi=lo[1], dlo=lo[2], dhi=lo[3], ilo=lo[4], ihi=lo[5],
+            freeze=float(rng.integers(2)), kp=0.0, kd=0.0, ki=0.0, E=0.0, ri=0.0, lm=float(rng.uniform(0, 2)),
+        )  # fmt: skip
+        rows.append(tuple(float(values[k]) for k in law.LAW))
+    return rows
+
+
+def test_the_compiled_law_is_the_plain_law_bit_for_bit():
+    rng = np.random.default_rng(7)
+    output, update = jit(law.output), jit(law.update)
+    assert output is not law.output  # numba is installed: this really compares two implementations
+    for row in _random_rows(rng, 300):
+        state = tuple(float(v) for v in rng.normal(0, 2, 6))
+        sample = tuple(float(v) for v in rng.normal(0, 1, 5))
+        if rng.integers(4) == 0:
+            sample = (sample[0], sample[1], sample[2], sample[0], sample[1])  # s = 0 exactly: the switch is 0
+        a = law.output(row, *state, *sample)
+        b = output(row, *state, *sample)
+        assert a == b, (row, state, sample)
+        _, e1, e2, s, _ = a
+        saturated = bool(rng.integers(2))
+        kp, kd, ki, E, ri = state[:5]
+        assert law.update(row, kp, kd, ki, E, ri, e1, e2, s, sample[0], saturated) == update(
+            row, kp, kd, ki, E, ri, e1, e2, s, sample[0], saturated
+        )
+
+
+def test_the_law_with_a_zero_row_but_the_gains_is_the_pid():
+    """pid_row's claim: with lam = k = rho = Lm = 0 and no adaptation the law is u = kp e1 + kd e2 + ki E
+    + xd1'' and its update integrates e1 (unless saturated under conditional integration)."""
+    from smpid_mujoco.controller import pid_row
+    from smpid_mujoco.schema import AxisControllerConfig
+
+    row = pid_row(AxisControllerConfig(pid_bandwidth=2.0, pid_plant_damping=0.5), 1e-3)
+    kp, kd, ki = row[law.KP], row[law.KD], row[law.KI]
+    assert (kp, kd, ki) == (12.0, 5.5, 8.0)  # (s + 2)^3 = s^3 + (kd + a) s^2 + kp s + ki
+    u, e1, e2, _, _ = law.output(row, kp, kd, ki, 0.3, 0.0, 0.0, 1.0, 0.5, 0.25, 0.8, 0.1)
+    assert u == pytest.approx(kp * 0.2 + kd * 0.4 + ki * 0.3 + 0.25, rel=1e-15)
+    assert law.update(row, kp, kd, ki, 0.3, 0.0, e1, e2, math.nan, 1.0, False)[3] == pytest.approx(0.3 + 1e-3 * 0.2)
