@@ -5,8 +5,8 @@ The same arithmetic as batch.py's numpy path — the serial loop's, expression b
 plants.analytic.AnalyticPlant.step with its RK4 substeps) — written per lane with scalars, compiled by
 numba (the ``batch`` extra) where it is installed. Lane-major: each lane runs its whole loop before the
 next, so no lane waits on another. numba compiles without fast-math, so every operation rounds as
-CPython's does, and math.sin/cos/tanh call the same C library: tests/test_batch.py holds both paths to
-the serial runs. ``kernel`` is None where numba is not installed (the numpy path then runs).
+CPython's does, and math.sin/cos/tanh call the same C library: tests/test_batch.py holds it to the serial
+runs. Without numba, ``lanes`` and ``mujoco_controls`` are the same functions, uncompiled.
 """
 
 from __future__ import annotations
@@ -361,17 +361,21 @@ def _mujoco_controls(
         qfrc[i, vp] = gyro + 0.0
 
 
-if njit is not None:
-    from .plants.mujoco_plant import _mean_moment as _serial_mean_moment  # the serial plant's, compiled
+from .plants.mujoco_plant import _mean_moment  # noqa: E402 - the serial plant's own (compiled below)
 
-    _mean_moment = njit(cache=True)(_serial_mean_moment)
+COMPILED = njit is not None
+# the kernel's loops as plain Python (kernel="python"): without numba all of it is plain Python; with numba
+# the loops are, and the functions they call are the compiled ones bound below (the same functions)
+python_lanes, python_mujoco_controls = _lanes, _mujoco_controls
+if COMPILED:
+    _mean_moment = njit(cache=True)(_mean_moment)
     _constants, _extras, _output, _update, _voltage, _derivatives = (
         njit(cache=True)(f) for f in (_constants, _extras, _output, _update, _voltage, _derivatives)
     )
     _prefiltered, _cross_targets, _cross_mr, _motor_voltage, _actuate = (
         njit(cache=True)(f) for f in (_prefiltered, _cross_targets, _cross_mr, _motor_voltage, _actuate)
     )
-    kernel = njit(cache=True)(_lanes)
+    lanes = njit(cache=True)(_lanes)
     mujoco_controls = njit(cache=True)(_mujoco_controls)
 else:
-    kernel = mujoco_controls = None
+    lanes, mujoco_controls = _lanes, _mujoco_controls

@@ -26,9 +26,8 @@ def test_the_kernels_import_nothing_of_the_project_but_themselves():
             assert name.startswith(".") and not name.startswith(".."), (f.name, name)  # kernels/ itself only
 
 
-def test_the_law_has_one_home_but_the_numpy_lanes():
-    """No module but kernels/law.py computes the sliding variable (its text, as the law writes it) —
-    except batch.py's numpy lanes, the copy docs/architecture.md lists as not yet removed."""
+def test_the_law_has_one_home():
+    """No module but kernels/law.py computes the sliding variable (its text, as the law writes it)."""
     hits = [p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py")
             if "s = e2 + 2.0 * lam * e1" in p.read_text()]  # fmt: skip
-    assert sorted(hits) == ["batch.py", "kernels/law.py"], hits
+    assert hits == ["kernels/law.py"], hits

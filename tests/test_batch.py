@@ -27,7 +27,7 @@ OPTIONS = {
     "smooth-friction": {"plant": {"friction": "smooth"}},
     "diverging-at-rate-0.3": {"run": {"max_abs_rate": 0.3}},
 }
-# what only the compiled kernel takes (batchable(s, "numpy") is False for these)
+# the actuation's extras: feed-forwards, motor-lag compensation, prefilters
 COMPILED_OPTIONS = {
     "gravity-feedforward": {"controller": {"gravity_feedforward": True}},
     "cross-reaction-feedforward": {"controller": {"cross_reaction_feedforward": True}},
@@ -82,7 +82,7 @@ def assert_each_lane_is_its_serial_run(batch, scenarios) -> None:
             np.testing.assert_array_equal(values, expected, err_msg=column)
 
 
-@pytest.mark.parametrize("kernel", ["numpy", "numba"])
+@pytest.mark.parametrize("kernel", ["python", "numba"])
 @pytest.mark.parametrize("actuation", ["torque", "rotor"])
 @pytest.mark.parametrize("name", OPTIONS)
 def test_every_lane_equals_the_serial_run_of_its_scenario(actuation, name, kernel):
@@ -98,10 +98,7 @@ def test_every_lane_equals_the_serial_run_of_its_scenario(actuation, name, kerne
             expected = serial[column] if column in ("t", "yaw_ref", "pitch_ref") or len(values) == len(lane) else None
             if expected is None:  # the gains: the last row's only
                 expected = serial[column][-1:]
-            if s.plant.friction == "smooth" and kernel == "numpy":  # numpy's tanh and math.tanh: the last bit
-                np.testing.assert_allclose(values, expected, rtol=0, atol=1e-12, err_msg=column)
-            else:
-                np.testing.assert_array_equal(values, expected, err_msg=column)
+            np.testing.assert_array_equal(values, expected, err_msg=column)
     if "diverging" in name:
         assert any(lane.diverged for lane in batch)
 
@@ -112,7 +109,7 @@ def test_the_compiled_kernel_takes_feedforwards_lag_compensation_and_prefilters(
     """Each lane, with the actuation's feed-forwards (gravity, the cross-reaction's model), motor-lag
     compensation and prefiltered set-points, equals its serial run bit for bit — references included."""
     scenarios = lanes(actuation, COMPILED_OPTIONS[name])
-    assert all(batchable(s) for s in scenarios) and not any(batchable(s, "numpy") for s in scenarios)
+    assert all(batchable(s) for s in scenarios)
     batch = run_batch(scenarios, kernel="numba")
     assert_each_lane_is_its_serial_run(batch, scenarios)
     if "prefilter" in name or "configuration" in name:
@@ -131,13 +128,13 @@ def test_what_a_batch_cannot_take_is_said_and_refused():
         {"disturbance": {"yaw": {"step_value": 0.01}}},
     ):
         assert not batchable(load("paper", [*base, change])), change
-    for change in (  # only the compiled kernel's
+    for change in (  # the PID and the actuation's extras: lanes too
         {"controller": {"kind": "pid"}},
         {"controller": {"gravity_feedforward": True}},
         {"reference": {"pitch": {"prefilter": 2.0}}},
     ):
         s = load("paper", [*base, change])
-        assert batchable(s) and not batchable(s, "numpy"), change
+        assert batchable(s), change
     with pytest.raises(ValueError, match="one shape"):
         run_batch([load("paper", base), load("paper", [*base, {"run": {"duration": 1.0}}])])
 
@@ -158,7 +155,7 @@ MUJOCO_OPTIONS = {
 }
 
 
-@pytest.mark.parametrize("kernel", ["numpy", "numba"])
+@pytest.mark.parametrize("kernel", ["python", "numba"])
 @pytest.mark.parametrize("actuation", ["torque", "rotor"])
 @pytest.mark.parametrize("name", MUJOCO_OPTIONS)
 def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation, kernel):
@@ -179,5 +176,5 @@ def test_compiled_mujoco_lanes_take_feedforwards_lag_compensation_and_prefilters
     from smpid_mujoco.batch import mujoco_batchable, run_mujoco_batch
 
     scenarios = lanes(actuation, COMPILED_OPTIONS[name], n=4, kind="mujoco")
-    assert all(mujoco_batchable(s) for s in scenarios) and not any(mujoco_batchable(s, "numpy") for s in scenarios)
+    assert all(mujoco_batchable(s) for s in scenarios)
     assert_each_lane_is_its_serial_run(run_mujoco_batch(scenarios, kernel="numba"), scenarios)
