@@ -34,7 +34,7 @@ import numpy as np
 from .batch_kernel import COMPILED, EXT, INDICES, LANE, lanes, mujoco_controls, python_lanes, python_mujoco_controls
 from .controller import SlidingModePID
 from .kernels.law import LAW
-from .loop import ClosedLoop, _failure, _left_bounds, make_plant, simulate
+from .loop import ClosedLoop, _failure, _left_bounds, _not_finite, make_plant, simulate
 from .plants.base import substeps
 from .reference import AxisReference
 from .schema import Scenario
@@ -192,7 +192,8 @@ def _run_lanes(run, scenarios, policies, plants, par, refs, max_angle, max_rate,
 
 def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) -> list[Trajectory]:
     """The compiled kernels' lanes as trajectories: rec (lane, 8, step), last (lane, 6), rows, status
-    (1: left its bounds, at the state where; 2: the plant failed), as batch_kernel writes them.
+    (1: left its bounds, at the state where; 2: the plant failed; 3: the law's output not finite), as
+    batch_kernel writes them.
     ``serial``: lanes run again serially (MuJoCo warned in them), by index."""
     n_steps = rec.shape[2]
     times = np.arange(n_steps) * dt
@@ -209,6 +210,8 @@ def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) 
             diverged = _left_bounds(s.run, t, m, *v)
         elif status[i] == 2:
             diverged = _failure(t, m, f"the plant failed at t = {t:.6g} s: math domain error")
+        elif status[i] == 3:
+            diverged = _not_finite(t, m, float(at[i, 0]), float(at[i, 1]))
         arrays = {"t": times[:m].copy()}
         for j, c in enumerate(("yaw", "pitch", "u_tail", "u_main", "sat_tail", "sat_main", "yaw_ref", "pitch_ref")):
             arrays[c] = rec[i, j, :m]  # a view: the lane's block of one array

@@ -154,7 +154,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
     ext: (lane, EXT), used where ``extended``. Out: rec (lane, 8, step) = yaw, pitch, u_tail, u_main,
     sat_tail, sat_main, yaw_ref, pitch_ref; last (lane, 6) the gains of
     the last kept row (kp, kd, ki yaw, then pitch); rows (lane) kept; status (lane) 0 ended, 1 left its
-    bounds, 2 plant failed; at (lane, 4) the state where it left them."""
+    bounds, 2 plant failed, 3 the law's output not finite; at (lane, 4) the state where it left them (3:
+    the two outputs)."""
     n = P.shape[0]
     half = 0.5 * h
     h6 = h / 6.0
@@ -202,6 +203,11 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
                 rp, rp_d, rp_dd, px1, px2, px3 = _prefiltered(e[27], e[28], e[29], e[30], e[31], px1, px2, px3)
             v_yaw, ye1, ye2, ys, ylm = _output(cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, yaw, yaw_rate)
             v_pitch, pe1, pe2, ps, plm = _output(cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, pitch, pitch_rate)
+            if not math.isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state left the numbers
+                rows[i] = step
+                status[i] = 3
+                at[i, 0], at[i, 1] = v_yaw, v_pitch
+                break
             if extended:
                 ut, um, sat_tail, sat_main, mt, tt, ct, cl = _actuate(
                     e, rotor, v_yaw, v_pitch, pitch, iy, ip, a1, b1, a2, b2, main_gain, tail_gain, u_max, mt, tt, ct, cl
@@ -316,6 +322,12 @@ def _mujoco_controls(
         v_pitch, pe1, pe2, ps, plm = _output(
             cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM], rp, rp_d, rp_dd, pitch, pitch_rate
         )
+        if not math.isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state left the numbers
+            rows[i] = step
+            status[i] = 3
+            at[i, 0], at[i, 1] = v_yaw, v_pitch
+            alive[i] = False
+            continue
         cy[LM] = ylm
         cp[LM] = plm
         a1, b1, a2, b2 = k[5], k[6], k[7], k[8]

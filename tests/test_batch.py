@@ -2,6 +2,8 @@
 every column it returns, its length and its divergence record — over a grid of options, with lanes that
 differ in parameters, initial states, set-points and the law's settings within one batch."""
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -26,6 +28,11 @@ OPTIONS = {
     "no-coulomb-friction+substeps": {"plant": {"friction": "none"}, "run": {"physics_step": 0.0005}},
     "smooth-friction": {"plant": {"friction": "smooth"}},
     "diverging-at-rate-0.3": {"run": {"max_abs_rate": 0.3}},
+    # an unstable leak (dt gamma_d sigma = 1e4): kd runs off to infinity; in rotor actuation the saturated
+    # motors keep the beam in bounds, and the run fails when the law's output stops being a number
+    "diverging-gains": {
+        "controller": {"yaw": {"sigma": 1e6, "gamma_d": 10.0, "projection": False, "conditional_integration": False}}
+    },
 }
 # the actuation's extras: feed-forwards, motor-lag compensation, prefilters
 COMPILED_OPTIONS = {
@@ -51,7 +58,7 @@ KINDS = ("smpid", "fixed-gains", "smc", "boundary-layer")
 
 
 def lanes(actuation: str, option: dict, n: int = 6, kind: str = "analytic") -> list:
-    rng = np.random.default_rng(abs(hash((actuation, str(option)))) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{actuation}{option}".encode()))  # the same lanes in every process
     out = []
     for i in range(n):
         lane = {
@@ -101,6 +108,8 @@ def test_every_lane_equals_the_serial_run_of_its_scenario(actuation, name, kerne
             np.testing.assert_array_equal(values, expected, err_msg=column)
     if "diverging" in name:
         assert any(lane.diverged for lane in batch)
+    if name == "diverging-gains" and actuation == "rotor":
+        assert any("output is not finite" in lane.diverged["reason"] for lane in batch if lane.diverged)
 
 
 @pytest.mark.parametrize("actuation", ["torque", "rotor"])
@@ -152,6 +161,7 @@ MUJOCO_OPTIONS = {
         "run": {"physics_step": 0.0005},
     },
     "diverging-at-rate-0.3": {"run": {"max_abs_rate": 0.3}},
+    "diverging-gains": OPTIONS["diverging-gains"],
 }
 
 
@@ -167,6 +177,8 @@ def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation
     assert_each_lane_is_its_serial_run(batch, scenarios)
     if "diverging" in name:
         assert any(lane.diverged for lane in batch)
+    if name == "diverging-gains" and actuation == "rotor":
+        assert any("output is not finite" in lane.diverged["reason"] for lane in batch if lane.diverged)
     assert not mujoco_batchable(load("paper", [{"plant": {"friction": "smooth"}}]))
 
 
