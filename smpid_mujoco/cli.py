@@ -180,7 +180,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     w.add_argument("--out", required=True, metavar="DIR", help="the directory of its results (resumed if it exists)")
     w.add_argument(
-        "--engine", default="local", help="local (a process per core, default), batch (lanes in lockstep), serial, dask"
+        "--engine",
+        default=None,
+        help="batch (lanes in lockstep: the default where the runs are lanes and numba is installed), local (a "
+        "process per core: the default otherwise), serial, dask",
     )
     w.add_argument("--workers", type=int, metavar="N", help="worker processes (default: one per core)")
     w.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")

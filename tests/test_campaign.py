@@ -526,3 +526,19 @@ def test_the_summary_line_lists_only_the_files_written(tmp_path):
     assert code == 0, err
     line = out.strip().splitlines()[-1]
     assert line.endswith("cases.parquet, summary.md, summary.png") and not (tmp_path / "out" / "worst.rrd").exists()
+
+
+def test_the_default_engine_is_the_batch_engine_where_the_runs_are_lanes(tmp_path):
+    """sweep without an engine: batch where every probed run is a lane (and numba compiles them), local
+    as soon as one is not (here: lab sensors drawn as a choice); the table is the serial engine's."""
+    from smpid_mujoco.campaign.engines import default_engine
+
+    pytest.importorskip("numba")
+    path = write(tmp_path, cases=4)
+    campaign = load_campaign(path)
+    assert default_engine(campaign) == "batch"
+    chosen = sweep(campaign, tmp_path / "default", quiet=True, report=False).table
+    assert chosen.equals(sweep(campaign, tmp_path / "serial", engine_name="serial", quiet=True, report=False).table)
+    text = path.read_text().replace("[vary]\n", "[vary]\nsensors.noise_yaw = {choice = [0.0, 0.001]}\n")
+    (tmp_path / "noisy.toml").write_text(text)
+    assert default_engine(load_campaign(tmp_path / "noisy.toml")) == "local"

@@ -214,6 +214,37 @@ def batch(campaign: Campaign, shards: list[int], progress: Callable[[int], None]
     return _in_tasks(campaign, shards, progress, workers, size, batch=True)
 
 
+def default_engine(campaign: Campaign) -> str:
+    """The fastest engine for ``campaign``: ``batch`` where numba compiles the lanes and the campaign's
+    runs are lanes (each grid value and each choice probed at case 0, as spec.check does), else ``local``.
+    (The batch engine runs any run that is not a lane one by one, so the choice is speed, not results.)"""
+    import dataclasses
+
+    from ..batch import batchable, mujoco_batchable
+    from ..batch_kernel import COMPILED
+    from .spec import Distribution
+
+    if not COMPILED:
+        return "local"
+    first = {n: (v[0],) for n, v in campaign.grid.items()}
+    probes = [dataclasses.replace(campaign, grid=first)]
+    for name, values in campaign.grid.items():
+        probes += [dataclasses.replace(campaign, grid={**first, name: (v,)}) for v in values[1:]]
+    for name, dist in campaign.vary.items():
+        if dist.kind == "choice":
+            for value in dist.args:
+                vary = {**campaign.vary, name: Distribution("choice", (value,))}
+                probes.append(dataclasses.replace(campaign, grid=first, vary=vary))
+    for one in probes:
+        try:
+            scenario, _ = one.scenario(0, 0)
+        except InputError:  # a draw the plant refuses: a refused run on every engine
+            continue
+        if not (batchable(scenario) or mujoco_batchable(scenario)):
+            return "local"
+    return "batch"
+
+
 def engine(name: str) -> Callable:
     if name not in ENGINES:
         raise InputError("--engine", f"must be one of {', '.join(ENGINES)}, got {name!r}")

@@ -160,15 +160,20 @@ def sweep(
     campaign: Campaign | str | os.PathLike,
     out: str | os.PathLike,
     *,
-    engine_name: str = "local",
+    engine_name: str | None = None,
     workers: int | None = None,
     address: str | None = None,
     quiet: bool = False,
     report: bool = True,
 ) -> CampaignResult:
-    """Run ``campaign`` (a Campaign or a campaign file) into ``out`` (module docstring); resumes."""
+    """Run ``campaign`` (a Campaign or a campaign file) into ``out`` (module docstring); resumes.
+    ``engine_name`` None: engines.default_engine (batch where the runs are lanes and numba compiles them)."""
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign)
+    if engine_name is None:  # the fastest engine that takes the campaign's runs
+        from .engines import default_engine
+
+        engine_name = default_engine(campaign)
     run_engine = engine(engine_name)
     if address is not None and engine_name != "dask":
         raise InputError("--address", "is for --engine dask")
