@@ -40,7 +40,7 @@ $(VENV)/.installed-study: pyproject.toml $(LOCK) | $(BIN)/python
 	$(BIN)/python -m pip install --quiet $(PIN) -e '.[plots,batch]'
 	touch $@ $(VENV)/.installed $(VENV)/.installed-plots
 
-# The README's campaign study: the paper's law against two baselines, 3,000 runs each, into results/
+# The campaign study of docs/campaigns.md: the paper's law against two baselines, 3,000 runs each, into results/
 # (robustness as lanes of the compiled batch kernel: the batch extra)
 study: $(VENV)/.installed-study
 	$(BIN)/smpid-mujoco sweep campaigns/robustness.toml --out results/robustness --engine batch

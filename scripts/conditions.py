@@ -1,4 +1,4 @@
-"""The paper's law and the baselines under real-machine conditions: README "Real-machine conditions".
+"""The paper's law and the baselines under real-machine conditions: docs/results.md "Real-machine conditions".
 
 Every case is a built-in scenario with some [sensors] or [disturbance] fields set, on the standard model's
 analytic plant: `paper` (torque actuation, 10 s) and `trms-rotor` (rotor actuation, 20 s), each with the

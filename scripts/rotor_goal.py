@@ -1,4 +1,4 @@
-"""The rotor goal on every TRMS model and plant: the README's table "The rotor goal on the identified models".
+"""The rotor goal on every TRMS model and plant: the table "The rotor goal on the identified models" of docs/results.md.
 
 Goal: both axes within 0.01 rad of the set-points in under 15 s, saturated less than 5 % of the time after
 15 s. Each case is a built-in scenario run on each model's MuJoCo and analytic form (≈ 20 s in all):

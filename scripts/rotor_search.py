@@ -1,4 +1,4 @@
-"""A seeded random search for one configuration meeting the rotor goal on every TRMS model (README).
+"""A seeded random search for one configuration meeting the rotor goal on every TRMS model (docs/results.md).
 
 Each draw changes the fields below of ``trms-rotor-models`` and runs it on the three models' analytic forms;
 the line printed per draw gives the worst settling time over models and axes (99 = never or diverged), the

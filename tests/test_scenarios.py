@@ -78,11 +78,11 @@ def test_projection_needs_initial_gains_inside_the_intervals():
     assert err.value.field == "controller.yaw.kp0"
 
 
-def test_the_readme_scenario_example_loads(tmp_path):
+def test_the_usage_pages_scenario_example_loads(tmp_path):
     from pathlib import Path
 
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    block = readme.split("```toml\n", 1)[1].split("```", 1)[0]
+    usage = (Path(__file__).parents[1] / "docs" / "usage.md").read_text()
+    block = usage.split("```toml\n", 1)[1].split("```", 1)[0]
     path = tmp_path / "example.toml"
     path.write_text(block)
     sc = load(str(path))
