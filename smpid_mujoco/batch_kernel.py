@@ -18,6 +18,8 @@ import math
 from .kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
 from .kernels.law import output as _output
 from .kernels.law import update as _update
+from .kernels.rotor import inverse_moment_curve as _inverse
+from .kernels.rotor import moment_curve as _moment
 
 try:
     from numba import njit
@@ -44,7 +46,7 @@ def _prefiltered(w, a, b, c, r, x1, x2, x3):
 def _cross_targets(e, rotor, u_main, a1, b1, tau1):
     """CrossReactionModel._targets: (c, d, A)."""
     if not rotor:
-        return 2.0 * u_main / (b1 + math.sqrt(b1 * b1 + 4.0 * a1 * abs(u_main))), 0.0, 0.0
+        return _inverse(u_main, a1, b1), 0.0, 0.0
     c = e[10] * u_main
     t_m = e[11]
     d = tau1 - c
@@ -79,14 +81,14 @@ def _actuate(e, rotor, v_yaw, v_pitch, pitch, iy, ip, a1, b1, a2, b2, main_gain,
             cl = c + a * e[12] + (cl - c - a) * e[13]
             ct = c + d * e[12]
         return m_yaw, m_pitch, False, False, mt, tt, ct, cl
-    tau_main = 2.0 * m_pitch / (b1 + math.sqrt(b1 * b1 + 4.0 * a1 * abs(m_pitch)))
+    tau_main = _inverse(m_pitch, a1, b1)
     um, sat_main = _motor_voltage(mt, e[3], e[2], tau_main, main_gain, u_max)
     if e[9] != 0.0:
         c, d, a = _cross_targets(e, rotor, um, a1, b1, ct)
         m_yaw += _cross_mr(e, c + d * e[14], c + a * e[14] + (cl - c - a) * e[15])
         cl = c + a * e[12] + (cl - c - a) * e[13]
         ct = c + d * e[12]
-    tau_tail = 2.0 * m_yaw / (b2 + math.sqrt(b2 * b2 + 4.0 * a2 * abs(m_yaw)))
+    tau_tail = _inverse(m_yaw, a2, b2)
     ut, sat_tail = _motor_voltage(tt, e[6], e[2], tau_tail, tail_gain, u_max)
     target = main_gain * um
     mt = target + (mt - target) * e[4]
@@ -116,7 +118,7 @@ def _extras(a):
 
 def _voltage(m, a, b, gain, u_max):
     """RotorActuation: the inverse moment curve over the motor gain, clipped: (u, saturated)."""
-    u = 2.0 * m / (b + math.sqrt(b * b + 4.0 * a * abs(m))) / gain
+    u = _inverse(m, a, b) / gain
     if -u_max <= u <= u_max:
         return u, False
     return (u_max if u > 0.0 else -u_max), True
@@ -126,8 +128,8 @@ def _derivatives(I1, I2, a1, b1, a2, b2, Mg, B1p, B2p, B1y, B2y, kg, k1, T11, T1
                  rotor, friction, vs, u1, u2, q, dq, w, dw, r1, r2, cr):  # fmt: skip
     """AnalyticPlant.derivatives for one lane: the 7 rates, and whether math.sin would have raised.
     The parameters arrive as scalars (batch._PARAMS order) so that they stay in registers."""
-    m1 = (a1 * abs(r1) + b1) * r1
-    m2 = (a2 * abs(r2) + b2) * r2
+    m1 = _moment(r1, a1, b1)
+    m2 = _moment(r2, a2, b2)
     if rotor:
         dr1 = (k1 * u1 - T10 * r1) / T11
         dr2 = (k2 * u2 - T20 * r2) / T21
@@ -229,10 +231,10 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
             if rotor:
                 u1, u2 = um, ut
             else:
-                t1 = 2.0 * um / (b1 + math.sqrt(b1 * b1 + 4.0 * a1 * abs(um)))
+                t1 = _inverse(um, a1, b1)
                 mr += kc * T0 / Tp * (t1 - tau1)
                 tau1 = t1
-                tau2 = 2.0 * ut / (b2 + math.sqrt(b2 * b2 + 4.0 * a2 * abs(ut)))
+                tau2 = _inverse(ut, a2, b2)
             failed = False
             for _ in range(substeps):
                 x = (psi, dpsi, phi, dphi, tau1, tau2, mr)
@@ -363,7 +365,7 @@ def _mujoco_controls(
             c[u_lag] = um
         else:
             m1, m2 = um, ut
-            tau1 = 2.0 * m1 / (b1 + math.sqrt(b1 * b1 + 4.0 * a1 * abs(m1)))
+            tau1 = _inverse(m1, a1, b1)
             c[u_lead] = tau1
             c[u_lag] = tau1
         c[u_mth] = m1 * k[9]
@@ -381,6 +383,7 @@ COMPILED = njit is not None
 python_lanes, python_mujoco_controls = _lanes, _mujoco_controls
 if COMPILED:
     _mean_moment = njit(cache=True)(_mean_moment)
+    _inverse, _moment = njit(cache=True)(_inverse), njit(cache=True)(_moment)  # first: the functions below call them
     _constants, _extras, _output, _update, _voltage, _derivatives = (
         njit(cache=True)(f) for f in (_constants, _extras, _output, _update, _voltage, _derivatives)
     )

@@ -27,6 +27,7 @@ import mujoco
 from .actuation import RotorActuation, TorqueActuation
 from .controller import SlidingModePID
 from .kernels import law
+from .kernels.rotor import inverse_moment_curve
 from .plants import mujoco_plant
 from .plants.base import PlantFailure
 from .plants.mujoco_plant import MujocoPlant, _mean_moment
@@ -69,6 +70,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
         u_main_motor, u_tail_motor = p._u_main_motor, p._u_tail_motor
     yc, pc = cy.row, cp.row  # each axis's row of the law's constants (controller.law_row)
     law_output, law_update = law.output, law.update
+    inverse = inverse_moment_curve
     # controller state
     y_kp, y_kd, y_ki, y_E, y_ri, y_lm = cy.kp, cy.kd, cy.ki, cy.E, cy.ref_integral, cy.lm
     p_kp, p_kd, p_ki, p_E, p_ri, p_lm = cp.kp, cp.kd, cp.ki, cp.E, cp.ref_integral, cp.lm
@@ -91,7 +93,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     d_yaw, d_pitch = p._d_yaw, p._d_pitch
     tau1, tau2, yaw_acc = p._tau1, p._tau2, p._yaw_acc
     half = 0.5 * dt
-    step, sqrt, cos, isfinite = mujoco.mj_step, math.sqrt, math.cos, math.isfinite
+    step, cos, isfinite = mujoco.mj_step, math.cos, math.isfinite
     warnings = mujoco_plant._WARNINGS
     fail = (PlantFailure, ArithmeticError, ValueError)
     seen = p._seen
@@ -170,8 +172,8 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
                 ctrl[u_lead] = ctrl[u_lag] = u_main
             else:
                 m1, m2 = u_main, u_tail
-                tau1 = 2.0 * m1 / (b1 + sqrt(b1 * b1 + 4.0 * a1 * abs(m1)))
-                tau2 = 2.0 * m2 / (b2 + sqrt(b2 * b2 + 4.0 * a2 * abs(m2)))
+                tau1 = inverse(m1, a1, b1)
+                tau2 = inverse(m2, a2, b2)
                 ctrl[u_lead] = ctrl[u_lag] = tau1
             ctrl[u_mth] = m1 * inv_lm
             ctrl[u_tth] = m2 * inv_lt

@@ -1,9 +1,9 @@
 """Rotor moment curves, their inverses and the motor lag of the standard model.
 
 Pure functions of :class:`~smpid_mujoco.params.TRMSParams` used by the actuation
-step, the MuJoCo model, the comparison profiles and the tests; the plants
-evaluate the same formulas inline on their hot path, and tests pin each copy to
-the function here (docs/trms-model.md, standard nonlinear model):
+step, the MuJoCo model, the comparison profiles and the tests; the curves and their
+inverse are kernels/rotor.py's, which the plants and the lanes call on their hot paths
+too (docs/trms-model.md, standard nonlinear model):
 
     M1 = a1*tau1*|tau1| + b1*tau1       main rotor moment on pitch
     M2 = a2*tau2*|tau2| + b2*tau2       tail rotor moment on yaw
@@ -18,22 +18,10 @@ from __future__ import annotations
 
 import math
 
+from .kernels.rotor import inverse_moment_curve, moment_curve
 from .params import TRMSParams
 
-
-def moment_curve(tau: float, a: float, b: float) -> float:
-    """M = a*tau*|tau| + b*tau (trms-model.md, M1 and M2)."""
-    return (a * abs(tau) + b) * tau
-
-
-def inverse_moment_curve(moment: float, a: float, b: float) -> float:
-    """The tau that gives ``moment`` on M = a*tau*|tau| + b*tau.
-
-    Solving a*|tau|^2 + b*|tau| = |M| and rationalising the root,
-    tau = 2*M / (b + sqrt(b^2 + 4*a*|M|)), which has no cancellation for small
-    M and reduces to M/b when a = 0.
-    """
-    return 2.0 * moment / (b + math.sqrt(b * b + 4.0 * a * abs(moment)))
+__all__ = ["inverse_moment_curve", "moment_curve", "main_rotor_for_moment", "tail_rotor_for_moment", "trim"]
 
 
 def main_rotor_for_moment(p: TRMSParams, moment: float) -> float:

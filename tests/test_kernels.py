@@ -68,3 +68,16 @@ def test_the_law_with_a_zero_row_but_the_gains_is_the_pid():
     u, e1, e2, _, _ = law.output(row, kp, kd, ki, 0.3, 0.0, 0.0, 1.0, 0.5, 0.25, 0.8, 0.1)
     assert u == pytest.approx(kp * 0.2 + kd * 0.4 + ki * 0.3 + 0.25, rel=1e-15)
     assert law.update(row, kp, kd, ki, 0.3, 0.0, e1, e2, math.nan, 1.0, False)[3] == pytest.approx(0.3 + 1e-3 * 0.2)
+
+
+def test_the_rotor_curves_compiled_are_the_plain_ones_and_invert_each_other():
+    from smpid_mujoco.kernels.rotor import inverse_moment_curve, moment_curve
+
+    rng = np.random.default_rng(3)
+    compiled_m, compiled_inv = jit(moment_curve), jit(inverse_moment_curve)
+    for tau, a, b in zip(rng.normal(0, 3, 500), rng.uniform(0, 0.1, 500), rng.uniform(0.01, 0.2, 500)):
+        tau, a, b = float(tau), float(a), float(b)
+        m = moment_curve(tau, a, b)
+        assert compiled_m(tau, a, b) == m and compiled_inv(m, a, b) == inverse_moment_curve(m, a, b)
+        assert inverse_moment_curve(m, a, b) == pytest.approx(tau, rel=1e-12, abs=1e-15)  # the inverse
+    assert inverse_moment_curve(0.3, 0.0, 0.1) == pytest.approx(3.0, rel=1e-15)  # a = 0: M / b

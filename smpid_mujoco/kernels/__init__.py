@@ -3,7 +3,8 @@
 Serial paths call them as plain Python; the batch engine's lanes call the same functions compiled by
 numba through :func:`jit` (the ``batch`` extra), so a fast path is never a second copy of a formula.
 
-- law.py: the sliding-mode self-tuning PID's output and update (and so the PID baseline's), one axis.
+- law.py: the sliding-mode self-tuning PID's output and update (and so the PID baseline's), one axis;
+- rotor.py: the standard model's rotor moment curves and their inverse.
 """
 
 from __future__ import annotations

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict
 
+from ..kernels.rotor import moment_curve
 from ..params import TRMSParams
 from ..rotor import main_rotor_for_moment, tail_rotor_for_moment
 from ..schema import ACTUATIONS, FRICTIONS, INPUT_UNITS
@@ -119,8 +120,8 @@ class AnalyticPlant:
     def rotor_terms(self, tau1: float, tau2: float, mr: float, u1: float, u2: float) -> tuple[float, ...]:
         """M1, M2, tau1', tau2', MR': the rotors, motors and cross-reaction (shared with the rigid plant)."""
         p = self.params
-        m1 = (p.a1 * abs(tau1) + p.b1) * tau1
-        m2 = (p.a2 * abs(tau2) + p.b2) * tau2
+        m1 = moment_curve(tau1, p.a1, p.b1)
+        m2 = moment_curve(tau2, p.a2, p.b2)
         if self._rotor_mode:
             dtau1 = (p.k1 * u1 - p.T10 * tau1) / p.T11
             dtau2 = (p.k2 * u2 - p.T20 * tau2) / p.T21

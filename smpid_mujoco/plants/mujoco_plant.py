@@ -37,6 +37,7 @@ import math
 
 import mujoco
 
+from ..kernels.rotor import inverse_moment_curve
 from ..model import compile_model
 from ..params import TRMSParams
 from ..rotor import cross_reaction_split
@@ -174,8 +175,8 @@ class MujocoPlant:
         else:
             m1, m2 = u_main, u_tail
             # rotor values that give the commanded moments (rotor.inverse_moment_curve)
-            self._tau1 = tau1 = 2.0 * m1 / (b1 + math.sqrt(b1 * b1 + 4.0 * a1 * abs(m1)))
-            self._tau2 = 2.0 * m2 / (b2 + math.sqrt(b2 * b2 + 4.0 * a2 * abs(m2)))
+            self._tau1 = tau1 = inverse_moment_curve(m1, a1, b1)
+            self._tau2 = inverse_moment_curve(m2, a2, b2)
             ctrl[self._u_lead] = ctrl[self._u_lag] = tau1
         ctrl[self._u_main_thrust] = m1 * self._inv_lm
         ctrl[self._u_tail_thrust] = m2 * self._inv_lt
