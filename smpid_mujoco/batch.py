@@ -33,6 +33,7 @@ import numpy as np
 
 from .batch_kernel import COMPILED, EXT, INDICES, LANE, lanes, mujoco_controls, python_lanes, python_mujoco_controls
 from .controller import SlidingModePID
+from .kernels import standard
 from .kernels.law import LAW
 from .loop import ClosedLoop, _failure, _left_bounds, _not_finite, make_plant, simulate
 from .plants.base import substeps
@@ -42,8 +43,7 @@ from .trajectory import Trajectory
 
 AXES = ("yaw", "pitch")
 _LAW_KINDS = ("smpid", "fixed-gains", "smc", "boundary-layer")
-_PARAMS = ("I1", "I2", "a1", "b1", "a2", "b2", "Mg", "B1_pitch", "B2_pitch", "B1_yaw", "B2_yaw", "Kgy")
-_PARAMS += ("k1", "T11", "T10", "k2", "T21", "T20", "kc", "T0", "Tp")
+_PARAMS = standard.PARAMS  # the standard model's parameters in the order its kernel takes them
 
 
 def batchable(scenario: Scenario, kernel: str = "auto") -> bool:
@@ -183,7 +183,7 @@ def _run_lanes(run, scenarios, policies, plants, par, refs, max_angle, max_rate,
     rows = np.empty(n, dtype=np.int64)
     status = np.empty(n, dtype=np.int64)
     at = np.zeros((n, 4))
-    friction_code = {"sign": 0, "smooth": 1, "none": 2}[friction]
+    friction_code = standard.FRICTION_CODES[friction]
     E = np.array(ext, dtype=float).reshape(n, len(EXT))
     run(n_steps, dt, h, k, rotor, friction_code, vs, P, law, act, x0, ref, bounds, rec, last, rows, status, at,
         E, extended)  # fmt: skip

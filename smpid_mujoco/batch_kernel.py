@@ -15,11 +15,13 @@ import math
 
 # the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
 # the serial controller's, compiled below
+from .kernels import jit
 from .kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
 from .kernels.law import output as _output
 from .kernels.law import update as _update
 from .kernels.rotor import inverse_moment_curve as _inverse
 from .kernels.rotor import moment_curve as _moment
+from .kernels.standard import derivatives as _derivatives
 
 try:
     from numba import njit
@@ -124,30 +126,6 @@ def _voltage(m, a, b, gain, u_max):
     return (u_max if u > 0.0 else -u_max), True
 
 
-def _derivatives(I1, I2, a1, b1, a2, b2, Mg, B1p, B2p, B1y, B2y, kg, k1, T11, T10, k2, T21, T20, kc, T0, Tp,
-                 rotor, friction, vs, u1, u2, q, dq, w, dw, r1, r2, cr):  # fmt: skip
-    """AnalyticPlant.derivatives for one lane: the 7 rates, and whether math.sin would have raised.
-    The parameters arrive as scalars (batch._PARAMS order) so that they stay in registers."""
-    m1 = _moment(r1, a1, b1)
-    m2 = _moment(r2, a2, b2)
-    if rotor:
-        dr1 = (k1 * u1 - T10 * r1) / T11
-        dr2 = (k2 * u2 - T20 * r2) / T21
-    else:
-        dr1 = dr2 = 0.0
-    dcr = (-cr + kc * r1 + kc * T0 * dr1) / Tp
-    if friction == 0:
-        fq = 0.0 if dq == 0.0 else math.copysign(1.0, dq)
-        fw = 0.0 if dw == 0.0 else math.copysign(1.0, dw)
-    elif friction == 1:
-        fq, fw = math.tanh(dq / vs), math.tanh(dw / vs)
-    else:
-        fq = fw = 0.0
-    ddq = (m1 - Mg * math.sin(q) - B1p * dq - B2p * fq - kg * m1 * dw * math.cos(q) + 0.0) / I1
-    ddw = (m2 - B1y * dw - B2y * fw - cr + 0.0) / I2
-    return dq, ddq, dw, ddw, dr1, dr2, dcr, math.isinf(q)
-
-
 def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs, bounds, rec, last, rows, status, at,
            ext, extended):  # fmt: skip
     """Every lane's loop. P: (lane, 21) parameters in batch._PARAMS order; law: (axis, lane, LAW);
@@ -238,20 +216,27 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
             failed = False
             for _ in range(substeps):
                 x = (psi, dpsi, phi, dphi, tau1, tau2, mr)
-                a0, a_1, a_2, a_3, a_4, a_5, a_6, f1 = _derivatives(*pp, rotor, friction, vs, u1, u2, *x)
-                b0, b_1, b_2, b_3, b_4, b_5, b_6, f2 = _derivatives(
-                    *pp, rotor, friction, vs, u1, u2, x[0] + half * a0, x[1] + half * a_1, x[2] + half * a_2,
-                    x[3] + half * a_3, x[4] + half * a_4, x[5] + half * a_5, x[6] + half * a_6,
+                a0, a_1, a_2, a_3, a_4, a_5, a_6 = _derivatives(pp, rotor, friction, vs, u1, u2, 0.0, 0.0, x)
+                q2 = x[0] + half * a0
+                b0, b_1, b_2, b_3, b_4, b_5, b_6 = _derivatives(
+                    pp, rotor, friction, vs, u1, u2, 0.0, 0.0,
+                    (q2, x[1] + half * a_1, x[2] + half * a_2, x[3] + half * a_3, x[4] + half * a_4,
+                     x[5] + half * a_5, x[6] + half * a_6),
                 )  # fmt: skip
-                c0, c_1, c_2, c_3, c_4, c_5, c_6, f3 = _derivatives(
-                    *pp, rotor, friction, vs, u1, u2, x[0] + half * b0, x[1] + half * b_1, x[2] + half * b_2,
-                    x[3] + half * b_3, x[4] + half * b_4, x[5] + half * b_5, x[6] + half * b_6,
+                q3 = x[0] + half * b0
+                c0, c_1, c_2, c_3, c_4, c_5, c_6 = _derivatives(
+                    pp, rotor, friction, vs, u1, u2, 0.0, 0.0,
+                    (q3, x[1] + half * b_1, x[2] + half * b_2, x[3] + half * b_3, x[4] + half * b_4,
+                     x[5] + half * b_5, x[6] + half * b_6),
                 )  # fmt: skip
-                d0, d_1, d_2, d_3, d_4, d_5, d_6, f4 = _derivatives(
-                    *pp, rotor, friction, vs, u1, u2, x[0] + h * c0, x[1] + h * c_1, x[2] + h * c_2,
-                    x[3] + h * c_3, x[4] + h * c_4, x[5] + h * c_5, x[6] + h * c_6,
+                q4 = x[0] + h * c0
+                d0, d_1, d_2, d_3, d_4, d_5, d_6 = _derivatives(
+                    pp, rotor, friction, vs, u1, u2, 0.0, 0.0,
+                    (q4, x[1] + h * c_1, x[2] + h * c_2, x[3] + h * c_3, x[4] + h * c_4,
+                     x[5] + h * c_5, x[6] + h * c_6),
                 )  # fmt: skip
-                failed = failed or f1 or f2 or f3 or f4  # math.sin(inf) raises in the serial plant
+                # math.sin(inf) raises in the serial plant: a plant failure there, at any stage
+                failed = failed or math.isinf(x[0]) or math.isinf(q2) or math.isinf(q3) or math.isinf(q4)
                 psi = x[0] + h6 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
                 dpsi = x[1] + h6 * (a_1 + 2.0 * b_1 + 2.0 * c_1 + d_1)
                 phi = x[2] + h6 * (a_2 + 2.0 * b_2 + 2.0 * c_2 + d_2)
@@ -384,8 +369,9 @@ python_lanes, python_mujoco_controls = _lanes, _mujoco_controls
 if COMPILED:
     _mean_moment = njit(cache=True)(_mean_moment)
     _inverse, _moment = njit(cache=True)(_inverse), njit(cache=True)(_moment)  # first: the functions below call them
-    _constants, _extras, _output, _update, _voltage, _derivatives = (
-        njit(cache=True)(f) for f in (_constants, _extras, _output, _update, _voltage, _derivatives)
+    _derivatives = jit(_derivatives)  # kernels/standard.py's, its own callees compiled with it
+    _constants, _extras, _output, _update, _voltage = (
+        njit(cache=True)(f) for f in (_constants, _extras, _output, _update, _voltage)
     )
     _prefiltered, _cross_targets, _cross_mr, _motor_voltage, _actuate = (
         njit(cache=True)(f) for f in (_prefiltered, _cross_targets, _cross_mr, _motor_voltage, _actuate)

@@ -31,3 +31,10 @@ def test_the_law_has_one_home():
     hits = [p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py")
             if "s = e2 + 2.0 * lam * e1" in p.read_text()]  # fmt: skip
     assert hits == ["kernels/law.py"], hits
+
+
+def test_the_standard_model_has_one_home():
+    """No module but kernels/standard.py writes the standard model's pitch equation (its gravity term)."""
+    hits = [p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py")
+            if "Mg * math.sin(q)" in p.read_text() or "Mg * math.sin(psi)" in p.read_text()]  # fmt: skip
+    assert hits == ["kernels/standard.py"], hits

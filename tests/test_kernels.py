@@ -81,3 +81,28 @@ def test_the_rotor_curves_compiled_are_the_plain_ones_and_invert_each_other():
         assert compiled_m(tau, a, b) == m and compiled_inv(m, a, b) == inverse_moment_curve(m, a, b)
         assert inverse_moment_curve(m, a, b) == pytest.approx(tau, rel=1e-12, abs=1e-15)  # the inverse
     assert inverse_moment_curve(0.3, 0.0, 0.1) == pytest.approx(3.0, rel=1e-15)  # a = 0: M / b
+
+
+def test_the_standard_models_right_hand_side_compiled_is_the_plain_one():
+    """kernels/standard.py's derivatives (its callees, the rotor curves, compiled with it by jit) equal
+    the plain function bit for bit at random states, inputs and parameters, on every friction law and
+    both actuations; and at the trim (M1 = Mg sin psi, rotors settled, MR = kc tau1) pitch has no
+    acceleration."""
+    from smpid_mujoco.kernels import standard
+    from smpid_mujoco.params import TRMSParams
+    from smpid_mujoco.rotor import trim
+
+    rng = np.random.default_rng(11)
+    compiled = jit(standard.derivatives)
+    base = TRMSParams()
+    P = tuple(float(getattr(base, k)) for k in standard.PARAMS)
+    for _ in range(300):
+        p = tuple(v * float(rng.uniform(0.8, 1.2)) for v in P)
+        args = (p, bool(rng.integers(2)), int(rng.integers(3)), 1e-3, *(float(v) for v in rng.normal(0, 1, 4)),
+                tuple(float(v) for v in rng.normal(0, 1, 7)))  # fmt: skip
+        assert compiled(*args) == standard.derivatives(*args)
+    u_tail, u_main = trim(base, 0.2)
+    tau1, tau2 = base.main_motor_gain * u_main, base.tail_motor_gain * u_tail
+    rates = standard.derivatives(P, True, 2, 1e-3, u_main, u_tail, 0.0, 0.0,
+                                 (0.2, 0.0, 0.0, 0.0, tau1, tau2, base.kc * tau1))  # fmt: skip
+    assert rates[1] == pytest.approx(0.0, abs=1e-12) and rates[3] == pytest.approx(0.0, abs=1e-12)

@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict
 
-from ..kernels.rotor import moment_curve
+from ..kernels import standard
 from ..params import TRMSParams
 from ..rotor import main_rotor_for_moment, tail_rotor_for_moment
 from ..schema import ACTUATIONS, FRICTIONS, INPUT_UNITS
@@ -77,6 +77,8 @@ class AnalyticPlant:
         self.friction = friction
         self.friction_velocity = friction_velocity
         self._sgn = friction_law(friction, friction_velocity)
+        self._friction_code = standard.FRICTION_CODES[friction]
+        self._P = tuple(float(getattr(params, k)) for k in standard.PARAMS)  # the kernel's parameters, in order
         self._rotor_mode = actuation == "rotor"
         self.input_unit = INPUT_UNITS[actuation]
         self.nominal_inertia_yaw = params.I2
@@ -98,36 +100,18 @@ class AnalyticPlant:
         ]
 
     def derivatives(self, x, u1: float, u2: float) -> tuple[float, ...]:
-        """Right-hand side of the standard model at state x (order of the module doc).
+        """Right-hand side of the standard model at state x (kernels/standard.py, its state order).
 
         In ``torque`` mode the rotor values in x are held, so tau1' = tau2' = 0.
         """
-        p = self.params
-        psi, dpsi, phi, dphi, tau1, tau2, mr = x
-        m1, m2, dtau1, dtau2, dmr = self.rotor_terms(tau1, tau2, mr, u1, u2)
-        sgn = self._sgn
-        ddpsi = (
-            m1
-            - p.Mg * math.sin(psi)
-            - p.B1_pitch * dpsi
-            - p.B2_pitch * sgn(dpsi)
-            - p.Kgy * m1 * dphi * math.cos(psi)
-            + self._d_pitch
-        ) / p.I1
-        ddphi = (m2 - p.B1_yaw * dphi - p.B2_yaw * sgn(dphi) - mr + self._d_yaw) / p.I2
-        return dpsi, ddpsi, dphi, ddphi, dtau1, dtau2, dmr
+        return standard.derivatives(
+            self._P, self._rotor_mode, self._friction_code, self.friction_velocity, u1, u2, self._d_yaw,
+            self._d_pitch, x,
+        )  # fmt: skip
 
     def rotor_terms(self, tau1: float, tau2: float, mr: float, u1: float, u2: float) -> tuple[float, ...]:
         """M1, M2, tau1', tau2', MR': the rotors, motors and cross-reaction (shared with the rigid plant)."""
-        p = self.params
-        m1 = moment_curve(tau1, p.a1, p.b1)
-        m2 = moment_curve(tau2, p.a2, p.b2)
-        if self._rotor_mode:
-            dtau1 = (p.k1 * u1 - p.T10 * tau1) / p.T11
-            dtau2 = (p.k2 * u2 - p.T20 * tau2) / p.T21
-        else:
-            dtau1 = dtau2 = 0.0
-        return m1, m2, dtau1, dtau2, (-mr + p.kc * tau1 + p.kc * p.T0 * dtau1) / p.Tp
+        return standard.rotor_terms(self._P, self._rotor_mode, u1, u2, tau1, tau2, mr)
 
     def step(self, u_tail: float, u_main: float, dt: float) -> None:
         x = self._x

@@ -1,22 +1,22 @@
 """The standard nonlinear TRMS model (docs/trms-model.md) as a :class:`~.base.Model`.
 
-Its equations live in :class:`~smpid_mujoco.plants.analytic.AnalyticPlant` (the
-one definition); here they are seen through the model interface: state
+Its equations are kernels/standard.py (the one definition, which the analytic plant and
+the lanes run too); here they are seen through the model interface: state
 [psi, psi', phi, phi', tau1, tau2, MR], voltage inputs, and the rest state at a
 pitch with held voltages, tau = (k/T0) u and MR = kc tau1 settled.
 """
 
 from __future__ import annotations
 
+from ..kernels import standard
 from ..params import TRMSParams
 from .base import Model
 
 
 def _derivatives(p: TRMSParams):
-    from ..plants.analytic import AnalyticPlant
-
-    plant = AnalyticPlant(p, "rotor", 1e-3, friction="none")  # Coulomb friction has no slope at rest
-    return lambda x, u_tail, u_main: plant.derivatives(x, u_main, u_tail)
+    P = tuple(float(getattr(p, k)) for k in standard.PARAMS)
+    none = standard.FRICTION_CODES["none"]  # Coulomb friction has no slope at rest
+    return lambda x, u_tail, u_main: standard.derivatives(P, True, none, 1e-3, u_main, u_tail, 0.0, 0.0, x)
 
 
 def _rest_state(p: TRMSParams, pitch: float, u_tail: float, u_main: float) -> list[float]:

@@ -1,0 +1,56 @@
+"""The standard TRMS model's right-hand side (docs/trms-model.md; Feedback Instruments 33-220 manual):
+state x = [psi, psi', phi, phi', tau1, tau2, MR] (pitch, its rate, yaw, its rate, the rotors, the
+cross-reaction), inputs u1 (main), u2 (tail):
+
+    M1 = a1 tau1 |tau1| + b1 tau1,  M2 = a2 tau2 |tau2| + b2 tau2          (kernels/rotor.py)
+    tau1' = (k1 u1 - T10 tau1) / T11,  tau2' = (k2 u2 - T20 tau2) / T21    (rotor actuation; 0 in torque)
+    MR' = (-MR + kc tau1 + kc T0 tau1') / Tp                               the lead-lag cross-reaction
+    I1 psi'' = M1 - Mg sin psi - B1p psi' - B2p sgn(psi') - Kgy M1 phi' cos psi + d_pitch
+    I2 phi'' = M2 - B1y phi' - B2y sgn(phi') - MR + d_yaw
+
+sgn is the Coulomb friction law: ``friction`` 0 sgn(v) (sgn(0) = 0), 1 tanh(v / vs), 2 none. The 21
+parameters arrive as one tuple in PARAMS order (numba keeps a tuple's values in registers).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .rotor import moment_curve
+
+PARAMS = ("I1", "I2", "a1", "b1", "a2", "b2", "Mg", "B1_pitch", "B2_pitch", "B1_yaw", "B2_yaw", "Kgy",
+          "k1", "T11", "T10", "k2", "T21", "T20", "kc", "T0", "Tp")  # fmt: skip
+FRICTION_CODES = {"sign": 0, "smooth": 1, "none": 2}
+
+
+def rotor_terms(P, rotor, u1, u2, r1, r2, cr):
+    """M1, M2, tau1', tau2', MR': the rotors, the motors (rotor actuation only) and the cross-reaction."""
+    I1, I2, a1, b1, a2, b2, Mg, B1p, B2p, B1y, B2y, kg, k1, T11, T10, k2, T21, T20, kc, T0, Tp = P
+    m1 = moment_curve(r1, a1, b1)
+    m2 = moment_curve(r2, a2, b2)
+    if rotor:
+        dr1 = (k1 * u1 - T10 * r1) / T11
+        dr2 = (k2 * u2 - T20 * r2) / T21
+    else:
+        dr1 = dr2 = 0.0
+    return m1, m2, dr1, dr2, (-cr + kc * r1 + kc * T0 * dr1) / Tp
+
+
+def coulomb(friction, vs, v):
+    """What stands for sgn(v) in the Coulomb terms (module docstring)."""
+    if friction == 0:
+        return 0.0 if v == 0.0 else math.copysign(1.0, v)
+    if friction == 1:
+        return math.tanh(v / vs)
+    return 0.0
+
+
+def derivatives(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x):
+    """The 7 rates of x = (psi, psi', phi, phi', tau1, tau2, MR); P the parameters in PARAMS order."""
+    q, dq, w, dw, r1, r2, cr = x
+    I1, I2, a1, b1, a2, b2, Mg, B1p, B2p, B1y, B2y, kg, k1, T11, T10, k2, T21, T20, kc, T0, Tp = P
+    m1, m2, dr1, dr2, dcr = rotor_terms(P, rotor, u1, u2, r1, r2, cr)
+    fq = coulomb(friction, vs, dq)
+    ddq = (m1 - Mg * math.sin(q) - B1p * dq - B2p * fq - kg * m1 * dw * math.cos(q) + d_pitch) / I1
+    ddw = (m2 - B1y * dw - B2y * coulomb(friction, vs, dw) - cr + d_yaw) / I2
+    return dq, ddq, dw, ddw, dr1, dr2, dcr
