@@ -19,9 +19,9 @@ the fit does not stop halfway.
 
 Friction: on the analytic plant the model's sgn(v) makes the residual jump with the parameters wherever
 a rate crosses zero at another sample, and a finite-difference Jacobian across such a jump is garbage
-(early stops, intervals a thousand times too narrow); the fit therefore uses the scenario's smooth
-friction tanh(v / friction_velocity) (1e-3 rad/s by default) in place of sgn, unless told otherwise. The
-MuJoCo plant's frictionloss is a soft constraint already, smooth in the parameters, and stays.
+(early stops, intervals a thousand times too narrow); the fit therefore uses the smooth friction
+tanh(v / 3e-4 rad/s) in place of sgn unless told otherwise (fit.FIT_FRICTION_VELOCITY says why that
+scale). The MuJoCo plant's frictionloss is a soft constraint already, smooth in the parameters, and stays.
 """
 
 from __future__ import annotations
