@@ -708,6 +708,34 @@ MUTANTS = [
         "environment: the two reference rates swapped in the observation",
         "test_envs",
     ),
+    (
+        M + "campaign/sweep.py",
+        '"base_scenario": to_dict(load(campaign.base) if not isinstance(campaign.base, Scenario) else campaign.base),',
+        '"base_scenario": {},',
+        "campaign: the resume key without the base scenario",
+        "test_campaign",
+    ),
+    (
+        M + "campaign/sweep.py",
+        "                if self._key_of(p) == self.key:",
+        "                if True:",
+        "campaign: a shard taken whatever campaign wrote it",
+        "test_campaign",
+    ),
+    (
+        M + "campaign/sweep.py",
+        "        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)",
+        "        pass",
+        "campaign: a second sweep into a busy directory not refused",
+        "test_campaign",
+    ),
+    (
+        M + "fit/solve.py",
+        "        elif white[axis] < WHITE_P:",
+        "        elif white[axis] < 0.0:",
+        "fit: the whiteness test never fails",
+        "test_fit",
+    ),
 ]
 
 

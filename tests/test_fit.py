@@ -266,3 +266,15 @@ def test_a_parameter_set_the_model_refuses_is_a_residual_as_far_off_as_can_be(ex
     assert r.shape == (2 * len(exp.t),) and np.all(r == 1e3)
     theta[0] = 0.068
     assert np.max(np.abs(problem.residual(theta))) < 1.0
+
+
+def test_a_small_model_error_hidden_in_the_noise_is_caught_by_the_whiteness_test(excitation):
+    """B1_pitch 2 % off and not fitted: the pitch residual is only ~1.15 times the noise (below the RMS
+    check's 1.3), but it is the model's error, not noise — correlated from sample to sample, and the
+    Ljung-Box test says so: adequate is false, with the whiteness warning."""
+    exp, _ = measured(excitation, "analytic", factors={"I1": 1.1, "B1_pitch": 0.98})
+    result = fit([exp], params="I1", starts=1)
+    j = result.judged
+    assert j["residual_rms"]["pitch"] < 1.3 * j["noise_rms"]["pitch"]  # the RMS alone would pass it
+    assert not result.adequate and j["whiteness_p"]["pitch"] < 1e-3
+    assert any(w.startswith("pitch: the residual is not white") for w in j["warnings"]), j["warnings"]
