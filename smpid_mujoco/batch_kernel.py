@@ -1,8 +1,8 @@
 """The batch engine's compiled kernel: the lanes of smpid_mujoco.batch one after another in numba.
 
-The same arithmetic as batch.py's numpy path — the serial loop's, expression by expression (controller
-.SlidingModePID.output/update, actuation.TorqueActuation/RotorActuation.apply without feed-forwards,
-plants.analytic.AnalyticPlant.step with its RK4 substeps) — written per lane with scalars, compiled by
+The serial loop per lane: the law (kernels/law.py), the actuation (actuation.TorqueActuation/
+RotorActuation.apply: its per-step arithmetic repeated here, not yet a kernel), the standard model's RK4
+substeps (kernels/standard.py) — with scalars, compiled by
 numba (the ``batch`` extra) where it is installed. Lane-major: each lane runs its whole loop before the
 next, so no lane waits on another. numba compiles without fast-math, so every operation rounds as
 CPython's does, and math.sin/cos/tanh call the same C library: tests/test_batch.py holds it to the serial
@@ -25,7 +25,7 @@ from .kernels.standard import derivatives as _derivatives
 
 try:
     from numba import njit
-except ImportError:  # the numpy path of batch.py runs instead
+except ImportError:  # the same functions run as plain Python
     njit = None
 
 # a lane's feed-forwards, motor-lag compensation and prefiltered set-points (batch._extras makes the table

@@ -5,8 +5,8 @@
   whichever is smaller, whose
   runs go through smpid_mujoco.batch in lockstep where they can (smpid_mujoco/batch.py: batchable,
   mujoco_batchable), the rest one by one.
-  Its lanes equal the serial runs bit for bit (with numba; numpy's tanh differs from the math module's
-  in the last bit, under ``smooth`` friction), so its table equals the others'.
+  Its lanes equal the serial runs bit for bit (compiled or not, they run the serial code's own
+  functions: smpid_mujoco/kernels/), so its table equals the others'.
 - ``local``: a pool of worker processes, one per core; work goes out in small tasks (TASK_RUNS runs) so the
   progress bar moves, and comes back into whole shards here.
 - ``dask``: a Dask cluster, one task per shard, its runs as lanes as on ``batch``; ``address=None``

@@ -30,7 +30,7 @@ high-order ODE solvers), ``none`` drops it.
 
 from __future__ import annotations
 
-import math
+import functools
 from dataclasses import asdict
 
 from ..kernels import standard
@@ -40,19 +40,11 @@ from ..schema import ACTUATIONS, FRICTIONS, INPUT_UNITS
 from .base import InitialState, rk4_step, substeps
 
 
-def _sign(v: float) -> float:
-    return 0.0 if v == 0.0 else math.copysign(1.0, v)
-
-
 def friction_law(kind: str, velocity_scale: float):
-    """The function that stands for sgn(v) in the Coulomb friction terms."""
-    if kind == "sign":
-        return _sign
-    if kind == "smooth":
-        return lambda v: math.tanh(v / velocity_scale)
-    if kind == "none":
-        return lambda v: 0.0
-    raise ValueError(f"friction must be one of {FRICTIONS}, not {kind!r}")
+    """The function that stands for sgn(v) in the Coulomb friction terms: kernels.standard.coulomb."""
+    if kind not in standard.FRICTION_CODES:
+        raise ValueError(f"friction must be one of {FRICTIONS}, not {kind!r}")
+    return functools.partial(standard.coulomb, standard.FRICTION_CODES[kind], velocity_scale)
 
 
 class AnalyticPlant:
