@@ -8,17 +8,22 @@ tests/test_batch.py pins every lane to its serial run.
 The lanes of a batch are runs of one shape — the same steps, control period, physics step, actuation and
 friction law — that may differ in everything else numeric: parameter set, initial state, set-points and
 every setting of the law. Each step does what :func:`smpid_mujoco.loop.simulate` does for one run, on
-arrays: observe, check the bounds, the two axes' law (controller.SlidingModePID.output), the actuation
-(actuation.TorqueActuation / RotorActuation.apply without feed-forwards or lag compensation), the law's
-update, then the standard model's RK4 substeps (plants.analytic.AnalyticPlant), every expression in the
-same order as there, so lane i equals the serial run of its scenario (tests/test_batch.py, to 1e-12 rad).
+arrays: observe, check the bounds, the reference, what the sensors see, the two axes' law
+(controller.SlidingModePID.output), the actuation (actuation.TorqueActuation / RotorActuation.apply), the
+law's update, the delay line and the disturbances, then the standard model's RK4 substeps
+(plants.analytic.AnalyticPlant), every expression in the same order as there, so lane i equals the serial
+run of its scenario bit for bit (tests/test_batch.py).
 A lane that leaves its bounds (or whose plant fails: MuJoCo-free here, a math domain error on an
 infinite angle) stops being recorded at that step; the others go on.
 
 What runs here (:func:`batchable`): the analytic plant of the standard model, the sliding-mode law or any
 of its variants (smpid, fixed-gains, smc, boundary-layer) or the PID on both axes, with or without the
-feed-forwards, motor-lag compensation and prefiltered set-points, constant set-points, no real-machine
-condition. Anything else runs serially. A lane
+feed-forwards, motor-lag compensation and prefilters, every reference waveform (set-points and their
+steps, sine, square, triangle, csv), and every real-machine condition (encoders, measurement noise, each
+rate estimator, the delay, disturbances: kernels/conditions.py, the serial loop's own functions, the
+noise streams drawn by the serial run's own objects). Not yet: the identified models (rotondo2013,
+tastemirov2017) — they run serially; on MuJoCo (:func:`mujoco_batchable`) not yet the conditions.
+A lane
 returns the columns the campaign's metrics and verdict read, as a :class:`~smpid_mujoco.trajectory.Trajectory`:
 t, the angles, their references, the inputs applied and the saturation flags per row, and the gains of
 the last row only (kp_yaw ... ki_pitch, one value each: a run's final gains); its meta holds only the
@@ -31,7 +36,18 @@ import dataclasses
 
 import numpy as np
 
-from .batch_kernel import COMPILED, EXT, INDICES, LANE, lanes, mujoco_controls, python_lanes, python_mujoco_controls
+from .batch_kernel import (
+    COMPILED,
+    COND,
+    EXT,
+    INDICES,
+    LANE,
+    REF,
+    lanes,
+    mujoco_controls,
+    python_lanes,
+    python_mujoco_controls,
+)
 from .controller import SlidingModePID
 from .kernels import standard
 from .kernels.law import LAW
@@ -48,31 +64,45 @@ _PARAMS = standard.PARAMS  # the standard model's parameters in the order its ke
 
 def batchable(scenario: Scenario, kernel: str = "auto") -> bool:
     """Whether this run can be a lane of a batch (module docstring): the kernel takes the law and its
-    variants, the PID, the feed-forwards, motor-lag compensation and prefiltered set-points (``kernel``
-    is checked, and changes nothing of the answer: every kernel is the same functions)."""
+    variants, the PID, the feed-forwards, motor-lag compensation, every reference and every condition, on
+    the standard model's analytic plant (``kernel`` is checked, and changes nothing of the answer: every
+    kernel is the same functions)."""
     _kernel(kernel)
-    p, c, s = scenario.plant, scenario.controller, scenario.sensors
-    if p.kind != "analytic" or p.model != "standard" or c.kind not in (*_LAW_KINDS, "pid"):
-        return False
-    if s.measuring or s.delay or scenario.disturbance.active:
-        return False
-    r = scenario.reference
-    for axis_ref in (r.yaw, r.pitch):
-        if axis_ref.waveform != "setpoints" or axis_ref.steps:  # a set-point held from t = 0
-            return False
-    return True
+    p, c = scenario.plant, scenario.controller
+    return p.kind == "analytic" and p.model == "standard" and c.kind in (*_LAW_KINDS, "pid")
 
 
 def _extended(scenario: Scenario) -> bool:
     """Whether a lane needs the compiled kernel's extras (batch_kernel.EXT)."""
-    c, r = scenario.controller, scenario.reference
+    c = scenario.controller
     lag = scenario.plant.actuation == "rotor" and c.motor_lag_compensation > 0.0
-    return c.gravity_feedforward or c.cross_reaction_feedforward or lag or r.yaw.prefilter > 0 or r.pitch.prefilter > 0
+    return c.gravity_feedforward or c.cross_reaction_feedforward or lag
 
 
-def _extras(policy, references: tuple[AxisReference, AxisReference]) -> list[float]:
-    """A lane's row of batch_kernel.EXT, read from its own actuation and reference objects (their
-    constants as they computed them: the kernel repeats only their per-step arithmetic)."""
+def _references(scenarios: list[Scenario], plants, dt: float) -> tuple:
+    """Each lane's references as batch_kernel reads them, from the lane's own AxisReference objects: refs
+    (axis, lane, 3) the constant ones, ref_table (axis, lane, REF), times/values (axis, lane, n) the held
+    values and held_n (axis, lane) their counts, and whether any reference is not constant."""
+    n = len(scenarios)
+    objects = [
+        [AxisReference(getattr(s.reference, axis), plant.observe()[j], dt, axis) for s, plant in zip(scenarios, plants)]
+        for j, axis in enumerate(AXES)
+    ]
+    refs = np.array([[r.constant or (0.0, 0.0, 0.0) for r in axis] for axis in objects], dtype=float)
+    ref_table = np.array([[r.kernel_row for r in axis] for axis in objects], dtype=float).reshape(2, n, len(REF))
+    m = max(len(r.held[0]) for axis in objects for r in axis)
+    times, values = np.zeros((2, n, max(m, 1))), np.zeros((2, n, m + 1))
+    held_n = np.zeros((2, n), dtype=np.int64)
+    for j, axis in enumerate(objects):
+        for i, r in enumerate(axis):
+            t, v = r.held
+            times[j, i, : len(t)], values[j, i, : len(v)], held_n[j, i] = t, v, len(t)
+    return refs, ref_table, times, values, held_n, bool((ref_table[:, :, 0] >= 0.0).any())
+
+
+def _extras(policy) -> list[float]:
+    """A lane's row of batch_kernel.EXT, read from its own actuation object (its constants as it computed
+    them: the kernel repeats only its per-step arithmetic)."""
     a = policy.actuation
     rotor = getattr(a, "rotor_mode", False)
     main, tail = (a.main_motor, a.tail_motor) if rotor else (None, None)
@@ -89,9 +119,49 @@ def _extras(policy, references: tuple[AxisReference, AxisReference]) -> list[flo
             cr_lag_decay=cr.lag_decay, cr_motor_mean=cr.motor_mean, cr_lag_mean=cr.lag_mean, cr_kc=cr.p.kc,
             cr_T0=cr.p.T0, cr_Tp=cr.p.Tp, cr_tau0=cr.tau1, cr_lag0=cr.lag,
         )  # fmt: skip
-    for prefix, ref in zip(("y", "p"), references):
-        values.update(zip((f"{prefix}{k}" for k in ("w", "a", "b", "c", "r", "x0")), ref.prefilter_state))
     return [float(values.get(name, 0.0)) for name in EXT]
+
+
+def _conditions(scenarios: list[Scenario], plants) -> tuple:
+    """The lanes' real-machine conditions as batch_kernel reads them: (cond (lane, COND), noise (lane, 2,
+    step + 1), dist (lane, 2, step), line (lane, 2 max delay), whether any lane has any), each lane's read
+    from the very objects its serial run builds (loop._conditions: the same noise streams)."""
+    from .kernels.conditions import RATE_CODES
+    from .loop import _conditions as serial_conditions
+
+    n = len(scenarios)
+    n_steps = scenarios[0].run.n_steps
+    conditioned = any(s.sensors.measuring or s.sensors.delay or s.disturbance.active for s in scenarios)
+    cond = np.zeros((n, len(COND)))
+    if not conditioned:
+        return cond, np.zeros((n, 2, 1)), np.zeros((n, 2, 1)), np.zeros((n, 2)), False
+    noise = np.zeros((n, 2, n_steps + 1))
+    dist = np.zeros((n, 2, max(n_steps, 1)))
+    line = np.zeros((n, 2 * max(max(s.sensors.delay for s in scenarios), 1)))
+    for i, (s, plant) in enumerate(zip(scenarios, plants)):
+        yaw0, pitch0, _, _ = plant.observe()
+        sensors, delay, disturbance = serial_conditions(s, yaw0, pitch0, True)
+        row = {"delay": float(s.sensors.delay)}
+        if sensors is not None:
+            for axis, encoder, stream in zip(AXES, sensors.encoders, sensors.noise):
+                if encoder is not None:
+                    row[f"enc_{axis}"], row[f"start_{axis}"] = encoder.resolution, encoder.start
+                if stream is not None:
+                    row[f"noise_{axis}"] = 1.0
+                    noise[i, AXES.index(axis)] = stream
+            estimator = sensors.rates[0]
+            row["rate"] = float(RATE_CODES[s.sensors.rate])
+            if estimator is not None:
+                row["rate_h"], row["rate_c1"], row["rate_c2"] = estimator.constants
+        if disturbance is not None:
+            row["disturbed"] = 1.0
+            for prefix, axis in (("dy", disturbance.yaw), ("dp", disturbance.pitch)):
+                c = axis.config
+                row.update({f"{prefix}_step": c.step_value, f"{prefix}_time": c.step_time,
+                            f"{prefix}_amp": c.sine_amplitude, f"{prefix}_omega": axis.omega})  # fmt: skip
+                dist[i, 0 if prefix == "dy" else 1] = axis.noise[: dist.shape[2]]
+        cond[i] = [row.get(name, 0.0) for name in COND]
+    return cond, noise, dist, line, True
 
 
 def shape(scenario: Scenario) -> tuple:
@@ -147,23 +217,17 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     first, plants, policies = _lanes_of(scenarios, lambda s: batchable(s, kernel), "run_batch")
     n_steps, dt, h, actuation, friction, vs = first
     par = {k: np.array([getattr(s.params, k) for s in scenarios], dtype=float) for k in _PARAMS}
-    refs, references = {}, {}
-    for axis in AXES:
-        start = [plant.observe()[0 if axis == "yaw" else 1] for plant in plants]
-        objects = [AxisReference(getattr(s.reference, axis), y0, dt, axis) for s, y0 in zip(scenarios, start)]
-        consts = [r.constant or (r.prefilter_state[4], 0.0, 0.0) for r in objects]  # prefiltered: the kernel's
-        refs[axis] = [np.array([c[i] for c in consts], dtype=float) for i in range(3)]
-        references[axis] = objects
+    references = _references(scenarios, plants, dt)
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
     k = substeps(dt, h)
-    ext = [_extras(p, (ry, rp)) for p, ry, rp in zip(policies, references["yaw"], references["pitch"])]
+    ext = [_extras(p) for p in policies]
     extended = any(_extended(s) for s in scenarios)
     run = lanes if compiled else python_lanes
-    return _run_lanes(run, scenarios, policies, plants, par, refs, max_angle, max_rate, first, k, ext, extended)
+    return _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k, ext, extended)
 
 
-def _run_lanes(run, scenarios, policies, plants, par, refs, max_angle, max_rate, first, k, ext, extended):
+def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k, ext, extended):
     """run_batch through batch_kernel's loop ``run`` (compiled or not): the lanes as trajectories."""
     n_steps, dt, h, actuation, friction, vs = first
     rotor = actuation == "rotor"
@@ -176,7 +240,7 @@ def _run_lanes(run, scenarios, policies, plants, par, refs, max_angle, max_rate,
         gains = [(1.0, 1.0, 0.0)] * n
     act = np.array([(p.actuation.inertia_yaw, p.actuation.inertia_pitch, *g) for p, g in zip(policies, gains)])
     x0 = np.array([plant.state for plant in plants], dtype=float)
-    ref = np.stack([np.column_stack(refs[axis]) for axis in AXES])
+    ref, ref_table, times, values, held_n, referenced = references
     bounds = np.column_stack([max_angle, max_rate])
     rec = np.empty((n, 8, n_steps))
     last = np.full((n, 6), np.nan)
@@ -185,8 +249,9 @@ def _run_lanes(run, scenarios, policies, plants, par, refs, max_angle, max_rate,
     at = np.zeros((n, 4))
     friction_code = standard.FRICTION_CODES[friction]
     E = np.array(ext, dtype=float).reshape(n, len(EXT))
+    cond, noise, dist, line, conditioned = _conditions(scenarios, plants)
     run(n_steps, dt, h, k, rotor, friction_code, vs, P, law, act, x0, ref, bounds, rec, last, rows, status, at,
-        E, extended)  # fmt: skip
+        E, extended, cond, noise, dist, line, conditioned, ref_table, times, values, held_n, referenced)  # fmt: skip
     return _lane_trajectories(scenarios, dt, rec, last, rows, status, at)
 
 
@@ -225,8 +290,10 @@ def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) 
 def mujoco_batchable(scenario: Scenario, kernel: str = "auto") -> bool:
     """Whether this run can be a MuJoCo lane (run_mujoco_batch): the MuJoCo plant of the standard model,
     sign or no Coulomb friction, and otherwise what :func:`batchable` asks."""
-    p = scenario.plant
+    p, s = scenario.plant, scenario.sensors
     if p.kind != "mujoco" or p.friction == "smooth":
+        return False
+    if s.measuring or s.delay or scenario.disturbance.active:  # not yet in the MuJoCo lanes' kernel
         return False
     return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")), kernel)
 
@@ -316,16 +383,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     inv_lm = np.array([p._inv_lm for p in plants])
     inv_lt = np.array([p._inv_lt for p in plants])
     kgy = np.array([p._kgy for p in plants])
-    refs = {}
-    references = {}
-    for axis, j in (("yaw", 0), ("pitch", 1)):
-        objects = [
-            AxisReference(getattr(s.reference, axis), plant.observe()[j], dt, axis)
-            for s, plant in zip(scenarios, plants)
-        ]
-        consts = [r.constant or (r.prefilter_state[4], 0.0, 0.0) for r in objects]  # prefiltered: the kernel's
-        refs[axis] = [np.array([c[k] for c in consts], dtype=float) for k in range(3)]
-        references[axis] = objects
+    refs, ref_table, times, values, held_n, referenced = _references(scenarios, plants, dt)
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
     lane = {
@@ -333,20 +391,19 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
         "a1": a1, "b1": b1, "a2": a2, "b2": b2, "inv_lm": inv_lm, "inv_lt": inv_lt, "kgy": kgy,
         "max_angle": max_angle, "max_rate": max_rate,
     }  # fmt: skip
-    for axis, names in (("yaw", ("ry", "ry_d", "ry_dd")), ("pitch", ("rp", "rp_d", "rp_dd"))):
-        lane.update(zip(names, refs[axis]))
+    for j, names in enumerate((("ry", "ry_d", "ry_dd"), ("rp", "rp_d", "rp_dd"))):
+        lane.update(zip(names, refs[j].T))
     if rotor:
         lane.update(main_half=c1, main_full=c2, tail_half=c3, tail_full=c4, g1=g1, g2=g2)
         lane["main_gain"] = [p.actuation.main_motor.gain for p in policies]
         lane["tail_gain"] = [p.actuation.tail_motor.gain for p in policies]
         lane["u_max"] = [p.actuation.u_max for p in policies]
     K = np.column_stack([np.broadcast_to(np.asarray(lane.get(name, 0.0), dtype=float), n) for name in LANE])
-    ext = [_extras(p, (ry, rp)) for p, ry, rp in zip(policies, references["yaw"], references["pitch"])]
-    E = np.array(ext, dtype=float).reshape(n, len(EXT))
+    E = np.array([_extras(p) for p in policies], dtype=float).reshape(n, len(EXT))
     extended = any(_extended(s) for s in scenarios)
     # the states the kernel carries: both motors' models, the cross-reaction model's (tau1, lag), the prefilters'
     xs = np.column_stack([E[:, EXT.index(c)] for c in ("main_tau0", "tail_tau0", "cr_tau0", "cr_lag0")]
-                         + [E[:, EXT.index("yx0")]] * 3 + [E[:, EXT.index("px0")]] * 3)  # fmt: skip
+                         + [ref_table[0, :, -1]] * 3 + [ref_table[1, :, -1]] * 3)  # fmt: skip
     law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
     ix = np.array([getattr(p0, f"_{name}") for name in INDICES], dtype=np.int64)
     rec = np.empty((n, 8, n_steps))
@@ -360,7 +417,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     for step in range(n_steps + 1):
         controls(
             step, 0.5 * dt, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc,
-            rec, last, rows, status, at, E, xs, extended,
+            rec, last, rows, status, at, E, xs, extended, ref_table, times, values, held_n, referenced, dt,
         )  # fmt: skip
         if step == n_steps or not alive.any():
             break

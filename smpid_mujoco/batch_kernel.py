@@ -1,8 +1,9 @@
 """The batch engine's compiled kernel: the lanes of smpid_mujoco.batch one after another in numba.
 
 The serial loop per lane: the law (kernels/law.py), the actuation (actuation.TorqueActuation/
-RotorActuation.apply: its per-step arithmetic repeated here, not yet a kernel), the standard model's RK4
-substeps (kernels/standard.py) — with scalars, compiled by
+RotorActuation.apply: its per-step arithmetic repeated here, not yet a kernel), the references
+(kernels/reference.py), the conditions (kernels/conditions.py), the standard model's RK4 substeps
+(kernels/standard.py) — with scalars, compiled by
 numba (the ``batch`` extra) where it is installed. Lane-major: each lane runs its whole loop before the
 next, so no lane waits on another. numba compiles without fast-math, so every operation rounds as
 CPython's does, and math.sin/cos/tanh call the same C library: tests/test_batch.py holds it to the serial
@@ -16,9 +17,14 @@ import math
 # the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
 # the serial controller's, compiled below
 from .kernels import jit
+from .kernels.conditions import axis_moment as _axis_moment
+from .kernels.conditions import delayed as _delayed
+from .kernels.conditions import encoder as _encoder
+from .kernels.conditions import estimate_rate as _estimate_rate
 from .kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
 from .kernels.law import output as _output
 from .kernels.law import update as _update
+from .kernels.reference import sample as _sample
 from .kernels.rotor import inverse_moment_curve as _inverse
 from .kernels.rotor import moment_curve as _moment
 from .kernels.standard import derivatives as _derivatives
@@ -34,15 +40,22 @@ EXT = (
     "gravity", "Mg", "tc", "main_lag", "main_decay", "main_tau0", "tail_lag", "tail_decay", "tail_tau0",
     "cross", "cr_gain", "cr_lag_main", "cr_motor_decay", "cr_lag_decay", "cr_motor_mean", "cr_lag_mean",
     "cr_kc", "cr_T0", "cr_Tp", "cr_tau0", "cr_lag0",
-    "yw", "ya", "yb", "yc", "yr", "yx0", "pw", "pa", "pb", "pc", "pr", "px0",
 )  # fmt: skip
+# a lane's reference on one axis (AxisReference.kernel_row): kernels.reference.sample's constants (code -1: a
+# set-point held from t = 0, read from the refs table) and the prefilter's initial output; its held values
+# (set-points, csv) in the times/values tables
+REF = ("code", "offset", "amplitude", "period", "omega", "w", "a", "b", "c", "x0")
 
 
-def _prefiltered(w, a, b, c, r, x1, x2, x3):
-    """AxisReference.__call__ with its prefilter, for a set-point r: (xd1, xd1', xd1'') and the next state."""
-    out0, out1, out2 = x3, w * (x2 - x3), w * w * (x1 - 2.0 * x2 + x3)
-    d1, d2, d3 = x1 - r, x2 - r, x3 - r
-    return out0, out1, out2, r + a * d1, r + a * d2 + b * d1, r + a * d3 + b * d2 + c * d1
+# a lane's real-machine conditions (batch._conditions makes the table from the lane's own objects): encoder
+# resolutions (0: none) and zeros, noise on (its samples: the noise table), the rate estimator (code,
+# constants: kernels/conditions.py), the delay in samples, each disturbance's step, time, sine amplitude and
+# angular frequency (its noise: the dist table), and whether any disturbance is on
+COND = (
+    "enc_yaw", "enc_pitch", "start_yaw", "start_pitch", "noise_yaw", "noise_pitch", "rate", "rate_h",
+    "rate_c1", "rate_c2", "delay", "dy_step", "dy_time", "dy_amp", "dy_omega", "dp_step", "dp_time",
+    "dp_amp", "dp_omega", "disturbed",
+)  # fmt: skip
 
 
 def _cross_targets(e, rotor, u_main, a1, b1, tau1):
@@ -113,9 +126,14 @@ def _extras(a):
     """A lane's row of the EXT table as a tuple (as _constants)."""
     return (  # one per EXT column
         a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-        a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
-        a[22], a[23], a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31], a[32],
+        a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20],
     )  # fmt: skip
+
+
+def _reference(R, times, values, n, t, x1, x2, x3):
+    """A lane's reference on one axis at time t (kernels.reference.sample with its row R of REF and its
+    first n held times): (xd1, xd1', xd1'', x1, x2, x3)."""
+    return _sample(int(R[0]), R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8], times[:n], values[: n + 1], t, x1, x2, x3)
 
 
 def _voltage(m, a, b, gain, u_max):
@@ -127,7 +145,8 @@ def _voltage(m, a, b, gain, u_max):
 
 
 def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs, bounds, rec, last, rows, status, at,
-           ext, extended):  # fmt: skip
+           ext, extended, cond, noise, dist, line, conditioned, ref_table, times, values, held_n,
+           referenced):  # fmt: skip
     """Every lane's loop. P: (lane, 21) parameters in batch._PARAMS order; law: (axis, lane, LAW);
     act: (lane, 5) = inertia_yaw, inertia_pitch, main gain, tail gain, u_max; x0: (lane, 7) the state
     [psi, psi', phi, phi', tau1, tau2, MR]; refs: (axis, lane, 3); bounds: (lane, 2) = max angle, rate.
@@ -135,7 +154,10 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
     sat_tail, sat_main, yaw_ref, pitch_ref; last (lane, 6) the gains of
     the last kept row (kp, kd, ki yaw, then pitch); rows (lane) kept; status (lane) 0 ended, 1 left its
     bounds, 2 plant failed, 3 the law's output not finite; at (lane, 4) the state where it left them (3:
-    the two outputs)."""
+    the two outputs). cond: (lane, COND) the real-machine conditions, noise (lane, 2, step + 1) the measurement
+    noise, dist (lane, 2, step) the disturbances' noise, line (lane, 2 max delay) the delay lines, used where
+    ``conditioned``. ref_table (axis, lane, REF), times/values (axis, lane, n) the held values and held_n
+    (axis, lane) their counts: the references that are not constant, used where ``referenced``."""
     n = P.shape[0]
     half = 0.5 * h
     h6 = h / 6.0
@@ -155,10 +177,18 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
         rp, rp_d, rp_dd = refs[1, i, 0], refs[1, i, 1], refs[1, i, 2]
         e = _extras(ext[i])
         mt, tt, ct, cl = e[5], e[8], e[19], e[20]  # the motors' and the cross-reaction model's states
-        yx1 = yx2 = yx3 = e[26]
-        px1 = px2 = px3 = e[32]
+        Ry, Rp = ref_table[0, i], ref_table[1, i]
+        yx1 = yx2 = yx3 = Ry[9]
+        px1 = px2 = px3 = Rp[9]
+        ny, npi = held_n[0, i], held_n[1, i]
         u1 = 0.0
         u2 = 0.0
+        d_yaw = d_pitch = 0.0
+        k = cond[i]
+        rate_code, rate_h, rate_c1, rate_c2 = int(k[6]), k[7], k[8], k[9]
+        y_started = y_s1 = y_s2 = p_started = p_s1 = p_s2 = 0.0  # the rate estimators' states
+        head = 0
+        delay_line = line[i, : 2 * int(k[10])]
         rows[i] = n_steps
         status[i] = 0
         r = rec[i]
@@ -177,12 +207,35 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
                 break
             if step == n_steps:
                 break
-            if extended and e[21] > 0.0:
-                ry, ry_d, ry_dd, yx1, yx2, yx3 = _prefiltered(e[21], e[22], e[23], e[24], e[25], yx1, yx2, yx3)
-            if extended and e[27] > 0.0:
-                rp, rp_d, rp_dd, px1, px2, px3 = _prefiltered(e[27], e[28], e[29], e[30], e[31], px1, px2, px3)
-            v_yaw, ye1, ye2, ys, ylm = _output(cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, yaw, yaw_rate)
-            v_pitch, pe1, pe2, ps, plm = _output(cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, pitch, pitch_rate)
+            if referenced and Ry[0] >= 0.0:
+                ry, ry_d, ry_dd, yx1, yx2, yx3 = _reference(Ry, times[0, i], values[0, i], ny, step * dt, yx1, yx2, yx3)
+            if referenced and Rp[0] >= 0.0:
+                rp, rp_d, rp_dd, px1, px2, px3 = _reference(
+                    Rp, times[1, i], values[1, i], npi, step * dt, px1, px2, px3
+                )
+            seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = yaw, pitch, yaw_rate, pitch_rate
+            if conditioned:  # what the controller sees (conditions.Sensors.measure)
+                if k[0] > 0.0:
+                    seen_yaw = _encoder(yaw, k[2], k[0])
+                if k[4] != 0.0:
+                    seen_yaw += noise[i, 0, step]
+                if k[1] > 0.0:
+                    seen_pitch = _encoder(pitch, k[3], k[1])
+                if k[5] != 0.0:
+                    seen_pitch += noise[i, 1, step]
+                if rate_code != 0:
+                    seen_yaw_rate, y_started, y_s1, y_s2 = _estimate_rate(
+                        rate_code, rate_h, rate_c1, rate_c2, y_started, y_s1, y_s2, seen_yaw
+                    )
+                    seen_pitch_rate, p_started, p_s1, p_s2 = _estimate_rate(
+                        rate_code, rate_h, rate_c1, rate_c2, p_started, p_s1, p_s2, seen_pitch
+                    )
+            v_yaw, ye1, ye2, ys, ylm = _output(
+                cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate
+            )
+            v_pitch, pe1, pe2, ps, plm = _output(
+                cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, seen_pitch, seen_pitch_rate
+            )
             if not math.isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state left the numbers
                 rows[i] = step
                 status[i] = 3
@@ -190,14 +243,21 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
                 break
             if extended:
                 ut, um, sat_tail, sat_main, mt, tt, ct, cl = _actuate(
-                    e, rotor, v_yaw, v_pitch, pitch, iy, ip, a1, b1, a2, b2, main_gain, tail_gain, u_max, mt, tt, ct, cl
-                )
+                    e, rotor, v_yaw, v_pitch, seen_pitch, iy, ip, a1, b1, a2, b2, main_gain, tail_gain, u_max,
+                    mt, tt, ct, cl,
+                )  # fmt: skip
             elif rotor:  # pitch first, as RotorActuation.apply
                 um, sat_main = _voltage(ip * v_pitch, a1, b1, main_gain, u_max)
                 ut, sat_tail = _voltage(iy * v_yaw, a2, b2, tail_gain, u_max)
             else:
                 ut, um = iy * v_yaw, ip * v_pitch
                 sat_tail = sat_main = False
+            if conditioned and k[10] > 0.0:  # the command of d steps ago (conditions.Delay)
+                ut, um, head = _delayed(delay_line, head, ut, um)
+            if conditioned and k[19] != 0.0:  # the disturbances (conditions.Disturbance)
+                t = step * dt
+                d_yaw = _axis_moment(k[11], k[12], k[13], k[14], t, dist[i, 0, step])
+                d_pitch = _axis_moment(k[15], k[16], k[17], k[18], t, dist[i, 1, step])
             r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
             r[4, step] = 1.0 if sat_tail else 0.0
             r[5, step] = 1.0 if sat_main else 0.0
@@ -216,22 +276,22 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
             failed = False
             for _ in range(substeps):
                 x = (psi, dpsi, phi, dphi, tau1, tau2, mr)
-                a0, a_1, a_2, a_3, a_4, a_5, a_6 = _derivatives(pp, rotor, friction, vs, u1, u2, 0.0, 0.0, x)
+                a0, a_1, a_2, a_3, a_4, a_5, a_6 = _derivatives(pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x)
                 q2 = x[0] + half * a0
                 b0, b_1, b_2, b_3, b_4, b_5, b_6 = _derivatives(
-                    pp, rotor, friction, vs, u1, u2, 0.0, 0.0,
+                    pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
                     (q2, x[1] + half * a_1, x[2] + half * a_2, x[3] + half * a_3, x[4] + half * a_4,
                      x[5] + half * a_5, x[6] + half * a_6),
                 )  # fmt: skip
                 q3 = x[0] + half * b0
                 c0, c_1, c_2, c_3, c_4, c_5, c_6 = _derivatives(
-                    pp, rotor, friction, vs, u1, u2, 0.0, 0.0,
+                    pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
                     (q3, x[1] + half * b_1, x[2] + half * b_2, x[3] + half * b_3, x[4] + half * b_4,
                      x[5] + half * b_5, x[6] + half * b_6),
                 )  # fmt: skip
                 q4 = x[0] + h * c0
                 d0, d_1, d_2, d_3, d_4, d_5, d_6 = _derivatives(
-                    pp, rotor, friction, vs, u1, u2, 0.0, 0.0,
+                    pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
                     (q4, x[1] + h * c_1, x[2] + h * c_2, x[3] + h * c_3, x[4] + h * c_4,
                      x[5] + h * c_5, x[6] + h * c_6),
                 )  # fmt: skip
@@ -265,7 +325,7 @@ INDICES = ("qyaw", "qpitch", "vyaw", "vpitch", "a_main", "a_tail", "u_lead", "u_
 
 def _mujoco_controls(
     step, half, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc, rec, last, rows, status, at,
-    ext, xs, extended,
+    ext, xs, extended, ref_table, times, values, held_n, referenced, dt,
 ):  # fmt: skip
     """One control step of every live MuJoCo lane, everything before ``Batch.step``: the loop's bound
     check, the law on both axes and the actuation (ClosedLoop), the row and the gains it used, the law's
@@ -273,7 +333,7 @@ def _mujoco_controls(
     gyroscopic moment at mid-step in ``qfrc_applied``). ``law``: (axis, lane, LAW), its state columns
     updated in place; K: (lane, LANE); ix: INDICES; rec, last, rows, status, at as in _lanes; ext: (lane,
     EXT) and xs: (lane, 10) the motors', the cross-reaction model's and the prefilters' states (updated in
-    place), used where ``extended``."""
+    place), used where ``extended``; the references as in _lanes."""
     qy, qp, vy, vp, a_main, a_tail = ix[0], ix[1], ix[2], ix[3], ix[4], ix[5]
     u_lead, u_lag, u_mth, u_tth, u_mm, u_tm = ix[6], ix[7], ix[8], ix[9], ix[10], ix[11]
     n_steps = rec.shape[2]
@@ -299,10 +359,15 @@ def _mujoco_controls(
         rp, rp_d, rp_dd = k[23], k[24], k[25]
         e = ext[i]
         x = xs[i]
-        if extended and e[21] > 0.0:
-            ry, ry_d, ry_dd, x[4], x[5], x[6] = _prefiltered(e[21], e[22], e[23], e[24], e[25], x[4], x[5], x[6])
-        if extended and e[27] > 0.0:
-            rp, rp_d, rp_dd, x[7], x[8], x[9] = _prefiltered(e[27], e[28], e[29], e[30], e[31], x[7], x[8], x[9])
+        Ry, Rp = ref_table[0, i], ref_table[1, i]
+        if referenced and Ry[0] >= 0.0:
+            ry, ry_d, ry_dd, x[4], x[5], x[6] = _reference(
+                Ry, times[0, i], values[0, i], held_n[0, i], step * dt, x[4], x[5], x[6]
+            )
+        if referenced and Rp[0] >= 0.0:
+            rp, rp_d, rp_dd, x[7], x[8], x[9] = _reference(
+                Rp, times[1, i], values[1, i], held_n[1, i], step * dt, x[7], x[8], x[9]
+            )
         v_yaw, ye1, ye2, ys, ylm = _output(
             cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM], ry, ry_d, ry_dd, yaw, yaw_rate
         )
@@ -373,8 +438,12 @@ if COMPILED:
     _constants, _extras, _output, _update, _voltage = (
         njit(cache=True)(f) for f in (_constants, _extras, _output, _update, _voltage)
     )
-    _prefiltered, _cross_targets, _cross_mr, _motor_voltage, _actuate = (
-        njit(cache=True)(f) for f in (_prefiltered, _cross_targets, _cross_mr, _motor_voltage, _actuate)
+    _encoder, _estimate_rate, _delayed, _axis_moment = (
+        jit(f) for f in (_encoder, _estimate_rate, _delayed, _axis_moment)
+    )
+    _sample = jit(_sample)
+    _reference, _cross_targets, _cross_mr, _motor_voltage, _actuate = (
+        njit(cache=True)(f) for f in (_reference, _cross_targets, _cross_mr, _motor_voltage, _actuate)
     )
     lanes = njit(cache=True)(_lanes)
     mujoco_controls = njit(cache=True)(_mujoco_controls)

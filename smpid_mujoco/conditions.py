@@ -39,10 +39,10 @@ disturbance noise yaw, pitch — so a stream does not depend on which others are
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 
+from .kernels import conditions as kernel
 from .schema import AxisDisturbanceConfig, DisturbanceConfig, SensorsConfig
 
 LEVANT_LAMBDA1 = 1.5  # Levant (2003), first-order differentiator
@@ -62,55 +62,47 @@ class Encoder:
         self.start = start
 
     def __call__(self, angle: float) -> float:
-        q = self.resolution
-        return self.start + q * round((angle - self.start) / q)
+        return kernel.encoder(angle, self.start, self.resolution)
 
 
-class DifferenceRate:
+class _RateEstimator:
+    """A rate estimator of kernels/conditions.py: its constants, and its state carried between samples."""
+
+    code = 0
+
+    def __init__(self, h: float, c1: float = 0.0, c2: float = 0.0):
+        self.h = h
+        self.constants = (h, c1, c2)
+        self.state = (0.0, 0.0, 0.0)  # (started, s1, s2)
+
+    def __call__(self, y: float) -> float:
+        rate, *state = kernel.estimate_rate(self.code, *self.constants, *self.state, y)
+        self.state = tuple(state)
+        return rate
+
+
+class DifferenceRate(_RateEstimator):
     """(y_k - y_{k-1}) / h, 0 at the first sample."""
 
-    def __init__(self, h: float):
-        self.h = h
-        self._last: float | None = None
-
-    def __call__(self, y: float) -> float:
-        last, self._last = self._last, y
-        return 0.0 if last is None else (y - last) / self.h
+    code = kernel.RATE_CODES["difference"]
 
 
-class FilteredRate:
+class FilteredRate(_RateEstimator):
     """The backward difference through a first-order low-pass of bandwidth ``bandwidth`` [rad/s]."""
 
+    code = kernel.RATE_CODES["filtered"]
+
     def __init__(self, h: float, bandwidth: float):
-        self._difference = DifferenceRate(h)
-        self._a = math.exp(-bandwidth * h)
-        self._x = 0.0
-
-    def __call__(self, y: float) -> float:
-        a = self._a
-        self._x = a * self._x + (1.0 - a) * self._difference(y)
-        return self._x
+        super().__init__(h, math.exp(-bandwidth * h))
 
 
-class LevantRate:
+class LevantRate(_RateEstimator):
     """Levant's first-order robust exact differentiator, explicit Euler at the sample time (module docstring)."""
 
-    def __init__(self, h: float, lipschitz: float):
-        self.h = h
-        self._k1 = LEVANT_LAMBDA1 * math.sqrt(lipschitz)
-        self._k0 = LEVANT_LAMBDA0 * lipschitz
-        self._z0: float | None = None
-        self._z1 = 0.0
+    code = kernel.RATE_CODES["levant"]
 
-    def __call__(self, y: float) -> float:
-        if self._z0 is None:
-            self._z0 = y
-        e = self._z0 - y
-        sign = 0.0 if e == 0.0 else math.copysign(1.0, e)
-        z1 = self._z1
-        self._z0 += self.h * (-self._k1 * math.sqrt(abs(e)) * sign + z1)
-        self._z1 = z1 - self.h * self._k0 * sign
-        return self._z1
+    def __init__(self, h: float, lipschitz: float):
+        super().__init__(h, LEVANT_LAMBDA1 * math.sqrt(lipschitz), LEVANT_LAMBDA0 * lipschitz)
 
 
 def rate_estimator(config: SensorsConfig, h: float):
@@ -138,7 +130,7 @@ class Sensors:
         )
         noise_yaw, noise_pitch, _, _ = streams(c.seed)
         # drawn up front, one per sample: the stream's values do not depend on the run's length
-        self._noise = tuple(
+        self.noise = tuple(
             (sigma * gen.standard_normal(n_samples)).tolist() if sigma else None
             for sigma, gen in ((c.noise_yaw, noise_yaw), (c.noise_pitch, noise_pitch))
         )
@@ -148,7 +140,7 @@ class Sensors:
         """(yaw, pitch, yaw rate, pitch rate) as the controller gets them at sample k."""
         out = []
         for i, (angle, rate) in enumerate(((yaw, yaw_rate), (pitch, pitch_rate))):
-            encoder, noise, estimator = self.encoders[i], self._noise[i], self.rates[i]
+            encoder, noise, estimator = self.encoders[i], self.noise[i], self.rates[i]
             y = angle if encoder is None else encoder(angle)
             if noise is not None:
                 y += noise[k]
@@ -158,15 +150,15 @@ class Sensors:
 
 
 class Delay:
-    """The command of step k applied from step k + d: a queue primed with d zero commands."""
+    """The command of step k applied from step k + d: a delay line primed with d zero commands."""
 
     def __init__(self, samples: int):
-        self._queue = deque([(0.0, 0.0)] * samples)
+        self._line = [0.0] * (2 * samples)
+        self._head = 0
 
     def __call__(self, u_tail: float, u_main: float) -> tuple[float, float]:
-        q = self._queue
-        q.append((u_tail, u_main))
-        return q.popleft()
+        u_tail, u_main, self._head = kernel.delayed(self._line, self._head, u_tail, u_main)
+        return u_tail, u_main
 
 
 class AxisDisturbance:
@@ -175,28 +167,16 @@ class AxisDisturbance:
     def __init__(self, config: AxisDisturbanceConfig, h: float, n_steps: int, generator: np.random.Generator):
         c = config
         self.config, self.h = c, h
-        self._omega = 2.0 * math.pi * c.sine_frequency
-        self._noise = None
+        self.omega = 2.0 * math.pi * c.sine_frequency
+        self.noise = np.zeros(n_steps)  # the band-limited noise per step (zeros without it)
         if c.noise_std:
             a = math.exp(-2.0 * math.pi * c.noise_bandwidth * h)
-            w = c.noise_std * generator.standard_normal(n_steps)
-            n = np.empty(n_steps)
-            x = w[0]
-            b = math.sqrt(1.0 - a * a)
-            for k in range(n_steps):  # a recursion: a loop, once per run
-                if k:
-                    x = a * x + b * w[k]
-                n[k] = x
-            self._noise = n.tolist()
+            kernel.lowpass_noise(a, (c.noise_std * generator.standard_normal(n_steps)).tolist(), self.noise)
+        self._noise = self.noise.tolist()
 
     def __call__(self, k: int) -> float:
-        c, t = self.config, k * self.h
-        m = c.step_value if (c.step_value and t >= c.step_time) else 0.0
-        if c.sine_amplitude:
-            m += c.sine_amplitude * math.sin(self._omega * t)
-        if self._noise is not None:
-            m += self._noise[k]
-        return m
+        c = self.config
+        return kernel.axis_moment(c.step_value, c.step_time, c.sine_amplitude, self.omega, k * self.h, self._noise[k])
 
 
 class Disturbance:

@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 
+from .kernels import reference as kernel
 from .schema import AxisReferenceConfig
 
 
@@ -61,6 +62,7 @@ class AxisReference:
         "_x3",
         "_constant",
         "_omega",
+        "_code",
     )
 
     def __init__(self, config: AxisReferenceConfig, initial_angle: float, dt: float, axis: str = "yaw"):
@@ -72,6 +74,7 @@ class AxisReference:
             self._times = tuple(t for t, _ in config.steps)
             self._values = (config.setpoint, *(v for _, v in config.steps))
         self._omega = 2.0 * math.pi / config.period
+        self._code = kernel.WAVEFORMS[config.waveform]
         w = config.prefilter
         self._w = w
         wh = w * dt
@@ -88,10 +91,17 @@ class AxisReference:
         return self._constant
 
     @property
-    def prefilter_state(self) -> tuple[float, float, float, float, float, float]:
-        """(w, a, b, c, first set-point, x3): the prefilter's bandwidth, its propagation constants (module
-        docstring), the set-point it starts toward and its output now — what the batch kernel repeats."""
-        return self._w, self._a, self._b, self._c, self._values[0], self._x3
+    def kernel_row(self) -> tuple[float, ...]:
+        """kernels.reference.sample's constants and the prefilter's state now, in batch_kernel.REF order:
+        (waveform code, or -1 for a constant reference, offset, amplitude, period, omega, w, a, b, c, x3)."""
+        c = self._config
+        code = -1.0 if self._constant is not None else float(self._code)
+        return (code, c.offset, c.amplitude, c.period, self._omega, self._w, self._a, self._b, self._c, self._x3)
+
+    @property
+    def held(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(times, values): values[i] is held from times[i - 1] on (set-points and csv; kernels.reference.held)."""
+        return self._times, self._values
 
     def setpoint(self, t: float) -> float:
         """The raw (unfiltered) reference at time t."""
@@ -100,23 +110,9 @@ class AxisReference:
     def raw(self, t: float) -> tuple[float, float, float]:
         """The waveform and its own first two derivatives at time t (module docstring)."""
         c = self._config
-        kind = c.waveform
-        if kind in ("setpoints", "csv"):
+        if self._code == 0:
             return self._values[bisect_right(self._times, t)], 0.0, 0.0
-        w0, a = self._omega, c.amplitude
-        phase = w0 * t
-        if kind == "sine":
-            return c.offset + a * math.sin(phase), a * w0 * math.cos(phase), -a * w0 * w0 * math.sin(phase)
-        cycle = (t / c.period) % 1.0
-        if kind == "square":
-            return c.offset + (a if cycle < 0.5 else -a), 0.0, 0.0
-        # triangle: rising on [0, 1/4) and [3/4, 1), falling on [1/4, 3/4)
-        slope = 4.0 * a / c.period
-        if cycle < 0.25:
-            return c.offset + 4.0 * a * cycle, slope, 0.0
-        if cycle < 0.75:
-            return c.offset + a * (2.0 - 4.0 * cycle), -slope, 0.0
-        return c.offset + a * (4.0 * cycle - 4.0), slope, 0.0
+        return kernel.waveform(self._code, c.offset, c.amplitude, c.period, self._omega, t)
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         """Reference at sample time t; then propagates the prefilter to t + dt."""
@@ -125,12 +121,7 @@ class AxisReference:
         w = self._w
         if w == 0.0:
             return self.raw(t)
-        r = self.raw(t)[0]
-        x1, x2, x3 = self._x1, self._x2, self._x3
-        out = (x3, w * (x2 - x3), w * w * (x1 - 2.0 * x2 + x3))
-        d1, d2, d3 = x1 - r, x2 - r, x3 - r
-        a, b, c = self._a, self._b, self._c
-        self._x1 = r + a * d1
-        self._x2 = r + a * d2 + b * d1
-        self._x3 = r + a * d3 + b * d2 + c * d1
-        return out
+        *out, self._x1, self._x2, self._x3 = kernel.prefiltered(
+            w, self._a, self._b, self._c, self.raw(t)[0], self._x1, self._x2, self._x3
+        )
+        return tuple(out)

@@ -125,22 +125,87 @@ def test_the_compiled_kernel_takes_feedforwards_lag_compensation_and_prefilters(
         assert all(np.ptp(lane["pitch_ref"]) > 0.01 for lane in batch)  # the reference moves
 
 
+# the real-machine conditions and every reference waveform: lanes too, on every option of each
+CONDITION_OPTIONS = {
+    "lab-sensors+delay": {
+        "sensors": {
+            "encoder_counts_yaw": 4096,
+            "encoder_counts_pitch": 2048,
+            "noise_yaw": 1e-3,
+            "noise_pitch": 2e-3,
+            "rate": "filtered",
+            "rate_bandwidth": 50.0,
+            "delay": 2,
+            "seed": 5,
+        },
+    },  # fmt: skip
+    "levant+noise": {"sensors": {"noise_pitch": 1e-3, "rate": "levant", "levant_L": 50.0, "seed": 9}},
+    "encoder+difference": {"sensors": {"encoder_counts_yaw": 1000, "rate": "difference"}},
+    "disturbances": {
+        "disturbance": {
+            "yaw": {"step_value": 0.01, "step_time": 1.0, "noise_std": 0.002, "noise_bandwidth": 5.0},
+            "pitch": {"sine_amplitude": 0.01, "sine_frequency": 0.5},
+        }
+    },
+    "sine+triangle": {
+        "reference": {
+            "yaw": {"waveform": "sine", "amplitude": 0.2, "period": 4.0, "offset": 0.1},
+            "pitch": {"waveform": "triangle", "amplitude": 0.1, "period": 2.0},
+        }
+    },
+    "square+prefilter+steps": {
+        "reference": {
+            "pitch": {"waveform": "square", "amplitude": 0.1, "period": 2.0, "prefilter": 3.0},
+            "yaw": {"steps": [[0.5, 0.3], [2.0, -0.1]], "prefilter": 2.0},
+        }
+    },
+}
+
+
+@pytest.mark.parametrize("kernel", ["python", "numba"])
+@pytest.mark.parametrize("actuation", ["torque", "rotor"])
+@pytest.mark.parametrize("name", CONDITION_OPTIONS)
+def test_lanes_take_sensors_delay_disturbances_and_every_waveform(name, actuation, kernel):
+    """Encoders, noise streams, each rate estimator, the delay line, disturbances, and every reference
+    waveform (steps, sine, square, triangle, through the prefilter or not): each lane equals its serial run."""
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    scenarios = lanes(actuation, CONDITION_OPTIONS[name], n=4)
+    assert all(batchable(s) for s in scenarios)
+    batch = run_batch(scenarios, kernel=kernel)
+    assert_each_lane_is_its_serial_run(batch, scenarios)
+    if "reference" in CONDITION_OPTIONS[name]:
+        assert all(np.ptp(lane["yaw_ref"]) > 0.05 for lane in batch)  # the reference moves
+
+
+def test_a_csv_reference_is_a_lane(tmp_path):
+    path = tmp_path / "reference.csv"
+    path.write_text("t,yaw,pitch\n0,0.1,0.0\n0.7,0.3,-0.1\n1.9,-0.2,0.05\n")
+    csv = {
+        "reference": {"yaw": {"waveform": "csv", "file": str(path)}, "pitch": {"waveform": "csv", "file": str(path)}}
+    }
+    scenarios = lanes("torque", csv, n=3)
+    batch = run_batch(scenarios)
+    assert_each_lane_is_its_serial_run(batch, scenarios)
+    assert set(np.unique(batch[0]["yaw_ref"])) == {0.1, 0.3, -0.2}
+
+
 def test_what_a_batch_cannot_take_is_said_and_refused():
     base = [{"plant": {"kind": "analytic"}}]
     assert batchable(load("paper", base))
     for change in (
         {"plant": {"kind": "mujoco"}},
         {"plant": {"model": "rotondo2013", "actuation": "rotor"}},
+    ):
+        assert not batchable(load("paper", [*base, change])), change
+    for change in (  # the PID, the actuation's extras, the conditions, the waveforms: lanes too
+        {"controller": {"kind": "pid"}},
+        {"controller": {"gravity_feedforward": True}},
+        {"reference": {"pitch": {"prefilter": 2.0}}},
         {"sensors": {"noise_yaw": 1e-3}},
         {"reference": {"pitch": {"steps": [[1.0, 0.2]]}}},
         {"reference": {"yaw": {"waveform": "sine"}}},
         {"disturbance": {"yaw": {"step_value": 0.01}}},
-    ):
-        assert not batchable(load("paper", [*base, change])), change
-    for change in (  # the PID and the actuation's extras: lanes too
-        {"controller": {"kind": "pid"}},
-        {"controller": {"gravity_feedforward": True}},
-        {"reference": {"pitch": {"prefilter": 2.0}}},
     ):
         s = load("paper", [*base, change])
         assert batchable(s), change

@@ -106,3 +106,52 @@ def test_the_standard_models_right_hand_side_compiled_is_the_plain_one():
     rates = standard.derivatives(P, True, 2, 1e-3, u_main, u_tail, 0.0, 0.0,
                                  (0.2, 0.0, 0.0, 0.0, tau1, tau2, base.kc * tau1))  # fmt: skip
     assert rates[1] == pytest.approx(0.0, abs=1e-12) and rates[3] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_conditions_compiled_are_the_plain_ones_bit_for_bit():
+    """Encoder (ties included: round half to even, as Python's), every rate estimator over a noisy run,
+    the delay line, and the disturbance moment."""
+    from smpid_mujoco.kernels import conditions as k
+
+    rng = np.random.default_rng(11)
+    encoder = jit(k.encoder)
+    for angle, start, q in zip(rng.normal(0, 1, 300), rng.normal(0, 0.3, 300), rng.uniform(1e-4, 0.1, 300)):
+        assert encoder(float(angle), float(start), float(q)) == k.encoder(float(angle), float(start), float(q))
+    for ties in (0.5, 1.5, 2.5, -0.5, -1.5):  # (angle - start)/q exactly half a count: ties to even
+        assert encoder(ties * 0.25, 0.0, 0.25) == k.encoder(ties * 0.25, 0.0, 0.25) == 0.25 * round(ties)
+    estimate = jit(k.estimate_rate)
+    for code, c1, c2 in ((1, 0.0, 0.0), (2, math.exp(-0.05), 0.0), (3, 1.5 * math.sqrt(50.0), 1.1 * 50.0)):
+        a = b = (0.0, 0.0, 0.0)
+        for y in np.cumsum(rng.normal(0, 1e-3, 200)):
+            ra, *a = k.estimate_rate(code, 1e-3, c1, c2, *a, float(y))
+            rb, *b = estimate(code, 1e-3, c1, c2, *b, float(y))
+            assert (ra, a) == (rb, b)
+    delayed = jit(k.delayed)
+    plain, compiled = [0.0] * 6, np.zeros(6)
+    head_a = head_b = 0
+    for u in rng.normal(0, 1, (20, 2)):
+        *out_a, head_a = k.delayed(plain, head_a, *map(float, u))
+        *out_b, head_b = delayed(compiled, head_b, *map(float, u))
+        assert (out_a, head_a) == (out_b, head_b)
+    moment = jit(k.axis_moment)
+    for args in rng.uniform(-2, 2, (100, 6)):
+        assert moment(*map(float, args)) == k.axis_moment(*map(float, args))
+
+
+def test_the_references_compiled_are_the_plain_ones_bit_for_bit():
+    """Every waveform at times of both signs and at the cycle's corners, held values at and between their
+    times, and the prefilter's step."""
+    from smpid_mujoco.kernels import reference as k
+
+    rng = np.random.default_rng(12)
+    waveform, sample = jit(k.waveform), jit(k.sample)
+    times, values = np.array([0.5, 1.0, 2.0]), np.array([0.1, 0.2, -0.3, 0.4])
+    for t in [*rng.uniform(-3, 10, 200), 0.0, 0.5, 1.0, 2.0, 2.5, 0.25, 0.75]:
+        t = float(t)
+        for code in (1, 2, 3):
+            assert waveform(code, 0.1, 0.3, 2.0, math.pi, t) == k.waveform(code, 0.1, 0.3, 2.0, math.pi, t)
+        for code, w in ((0, 0.0), (0, 3.0), (2, 3.0)):
+            state = tuple(float(v) for v in rng.normal(0, 0.2, 3))
+            args = (code, 0.1, 0.3, 2.0, math.pi, w, 0.99, 0.01, 5e-5, times, values, t, *state)
+            assert sample(*args) == k.sample(*args)
+    assert k.held(times, values, 1.0) == -0.3 and k.held(times, values, 0.999) == 0.2  # from its time on

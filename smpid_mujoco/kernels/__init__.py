@@ -5,7 +5,9 @@ numba through :func:`jit` (the ``batch`` extra), so a fast path is never a secon
 
 - law.py: the sliding-mode self-tuning PID's output and update (and so the PID baseline's), one axis;
 - rotor.py: the standard model's rotor moment curves and their inverse;
-- standard.py: the standard model's right-hand side (rotors, motors, cross-reaction, both axes).
+- standard.py: the standard model's right-hand side (rotors, motors, cross-reaction, both axes);
+- conditions.py: the real-machine conditions (encoder, rate estimators, delay line, disturbance moment);
+- reference.py: the reference waveforms, held set-points and the C^2 prefilter.
 """
 
 from __future__ import annotations

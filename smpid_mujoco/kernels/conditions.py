@@ -1,0 +1,69 @@
+"""The real-machine conditions at one control sample: encoder, rate estimators, delay line, disturbance.
+
+The formulas and their sources are smpid_mujoco/conditions.py's docstring (which wraps these functions in
+checked classes for the serial loop); the batch engine's lanes call the same functions compiled. A rate
+estimator's state is three floats ``(started, s1, s2)`` — difference: (started, last y, -), filtered:
+(started, last y, x), levant: (started, z0, z1) — and its constants three floats ``(h, c1, c2)`` — filtered:
+c1 = exp(-w_c h); levant: c1 = lambda_1 L^(1/2), c2 = lambda_0 L. Random numbers are not drawn here: the
+noise streams are drawn up front (conditions.streams) and read by sample index, so a stream does not
+depend on which path runs it.
+"""
+
+from __future__ import annotations
+
+import math
+
+RATE_CODES = {"exact": 0, "difference": 1, "filtered": 2, "levant": 3}
+
+
+def encoder(angle, start, resolution):
+    """An incremental encoder zeroed at ``start`` read to the nearest count of ``resolution`` [rad]
+    (ties to even, as Python's round)."""
+    return start + resolution * round((angle - start) / resolution)
+
+
+def estimate_rate(code, h, c1, c2, started, s1, s2, y):
+    """The rate estimate after the measured angle y, and the estimator's next state (module docstring):
+    (rate, started, s1, s2). ``code``: RATE_CODES (1 difference, 2 filtered, 3 levant)."""
+    if code == 3:  # Levant's first-order differentiator, explicit Euler at the sample time
+        z0 = s1 if started != 0.0 else y
+        e = z0 - y
+        sign = 0.0 if e == 0.0 else math.copysign(1.0, e)
+        z1 = s2
+        z0 = z0 + h * (-c1 * math.sqrt(abs(e)) * sign + z1)
+        z1 = z1 - h * c2 * sign
+        return z1, 1.0, z0, z1
+    d = 0.0 if started == 0.0 else (y - s1) / h  # the backward difference (0 at the first sample)
+    if code == 1:
+        return d, 1.0, y, s2
+    x = c1 * s2 + (1.0 - c1) * d  # the difference through exp(-w_c h) (filtered)
+    return x, 1.0, y, x
+
+
+def delayed(line, head, u_tail, u_main):
+    """The command of ``len(line) // 2`` steps ago, the new one stored in its place: (u_tail, u_main, head).
+    ``line`` holds d (tail, main) pairs, primed with zeros; ``head`` is the oldest pair's index."""
+    k = 2 * head
+    out_tail, out_main = line[k], line[k + 1]
+    line[k], line[k + 1] = u_tail, u_main
+    head += 1
+    return out_tail, out_main, (0 if 2 * head >= len(line) else head)
+
+
+def lowpass_noise(a, w, out):
+    """n_k = a n_{k-1} + sqrt(1 - a^2) w_k, n_0 = w_0, into ``out`` (w: sigma times standard normals):
+    band-limited noise whose stationary standard deviation is sigma from the first sample."""
+    b = math.sqrt(1.0 - a * a)
+    x = w[0]
+    for k in range(len(w)):
+        if k:
+            x = a * x + b * w[k]
+        out[k] = x
+
+
+def axis_moment(step_value, step_time, amplitude, omega, t, noise):
+    """The disturbance moment on one axis at time t [N*m]: the step, the sine and the noise sample."""
+    m = step_value if (step_value != 0.0 and t >= step_time) else 0.0
+    if amplitude != 0.0:
+        m += amplitude * math.sin(omega * t)
+    return m + noise
