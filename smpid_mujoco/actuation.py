@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 
+from .kernels import identified
 from .params import TRMSParams
 from .rotor import main_rotor_for_moment, tail_rotor_for_moment
 from .schema import ACTUATIONS, InitialState
@@ -277,20 +278,18 @@ class ModelVoltages:
         dt: float = 1e-3,
         initial=None,
     ):
-        from .trms.base import rest_pitch
-
         self.model, self.params = model, params
         self.inertia_yaw, self.inertia_pitch = inertia_yaw, inertia_pitch
         self.tail_limit, self.main_limit = model.voltage_limits(params)
         self.gravity, self.cross_reaction, self.lag = gravity, cross_reaction, lag_compensation
         self.dt = dt
-        self.rest = model.rest_pitch(params) if model.rest_pitch is not None else rest_pitch(model, params)
-        self._f = model.derivatives(params)
+        self.code, self.constants = model.kernel, model.constants(params)  # kernels/identified.py's
+        self.rest = identified.rest(self.code, self.constants)
         rotors = dict(model.rotors)
-        self._tail, self._main = rotors["tail_rotor"], rotors["main_rotor"]
-        self._x = model.rest_state(params, self.rest, 0.0, 0.0)  # the estimate: body measured, rotors integrated
+        x = model.rest_state(params, self.rest, 0.0, 0.0)  # the estimate: body measured, rotors integrated
         if initial is not None:
-            self._x[self._tail], self._x[self._main] = initial.tail_rotor, initial.main_rotor
+            x[rotors["tail_rotor"]], x[rotors["main_rotor"]] = initial.tail_rotor, initial.main_rotor
+        self.estimate = tuple(x)
         if initial is None:
             self.measure(0.0, 0.0, 0.0, 0.0)
         else:
@@ -298,66 +297,12 @@ class ModelVoltages:
 
     def measure(self, yaw: float, pitch: float, yaw_rate: float, pitch_rate: float) -> None:
         """The body state measured this step (pitch from rest), for the estimate and the feed-forwards."""
-        i = self.model.index
-        x = self._x
-        x[i["yaw"]], x[i["pitch"]] = yaw, self.rest + pitch
-        x[i["yaw_rate"]], x[i["pitch_rate"]] = yaw_rate, pitch_rate
-
-    def _yaw_acceleration(self, u_main: float, w_tail: float) -> float:
-        x = list(self._x)
-        x[self._tail] = w_tail
-        return self._f(x, 0.0, u_main)[self.model.index["yaw_rate"]]
-
-    def _tail_for(self, m_yaw: float, u_main: float, pitch: float) -> float:
-        """The tail thrust moment that gives the yaw moment m_yaw on top of everything else the model predicts.
-
-        Everything else: the yaw acceleration at the estimate with the tail rotor stopped, times the nominal
-        yaw inertia. The tail's own moment reaches yaw through the model's lever (l_t cos psi in both
-        identified models), measured here as the yaw moment of a probe thrust moment over that moment.
-        """
-        rest = self._yaw_acceleration(u_main, 0.0)
-        probe = 0.01  # N*m: a thrust moment well inside every model's range
-        w_probe = self.model.rest_state(
-            self.params, self.rest + pitch, *self.model.voltages_for(self.params, probe, 0.0)
-        )
-        lever = self.inertia_yaw * (self._yaw_acceleration(u_main, w_probe[self._tail]) - rest) / probe
-        return (m_yaw - self.inertia_yaw * rest) / lever
-
-    def _lead(self, u: list[float], targets: tuple[float, float]) -> list[float]:
-        """Voltages that ask each rotor for (w* - w)/Tc (class docstring)."""
-        base = self._f(self._x, *u)
-        out = list(u)
-        for k, (index, target) in enumerate(zip((self._tail, self._main), targets, strict=True)):
-            bumped = list(u)
-            bumped[k] += 1.0
-            slope = self._f(self._x, *bumped)[index] - base[index]  # d w'/d u: the equations are affine in u
-            if slope != 0.0:
-                out[k] = u[k] + ((target - self._x[index]) / self.lag - base[index]) / slope
-        return out
+        self.estimate = identified.measured(self.code, self.constants, self.estimate, yaw, pitch, yaw_rate, pitch_rate)
 
     def apply(self, v_yaw: float, v_pitch: float, pitch: float = 0.0) -> tuple[float, float, bool, bool]:
-        m_pitch = self.inertia_pitch * v_pitch
-        if self.gravity:  # the model's own gravity moment at the measured pitch (reported from rest)
-            from .trms.base import gravity_moment
-
-            m_pitch += gravity_moment(self.model, self.params, self.rest + pitch)
-        m_yaw = self.inertia_yaw * v_yaw
-        if self.cross_reaction:
-            _, u_main = self.model.voltages_for(self.params, 0.0, m_pitch)
-            u_main = max(-self.main_limit, min(self.main_limit, u_main))
-            m_yaw = self._tail_for(m_yaw, u_main, pitch)
-        u = list(self.model.voltages_for(self.params, m_yaw, m_pitch))
-        if self.lag > 0.0:
-            settled = self.model.rest_state(self.params, self.rest + pitch, *u)
-            u = self._lead(u, (settled[self._tail], settled[self._main]))
-        u_tail, u_main = u
-        tail_sat, main_sat = abs(u_tail) > self.tail_limit, abs(u_main) > self.main_limit
-        if tail_sat:
-            u_tail = math.copysign(self.tail_limit, u_tail)
-        if main_sat:
-            u_main = math.copysign(self.main_limit, u_main)
-        if self.cross_reaction or self.lag > 0.0:  # advance the rotor estimate over the step
-            from .plants.base import rk4_step
-
-            self._x = rk4_step(lambda x: self._f(x, u_tail, u_main), self._x, self.dt)
+        """kernels.identified.actuate: the voltages, and the estimate one step on."""
+        u_tail, u_main, tail_sat, main_sat, self.estimate = identified.actuate(
+            self.code, self.constants, self.inertia_yaw, self.inertia_pitch, self.gravity, self.cross_reaction,
+            self.lag, self.dt, self.estimate, v_yaw, v_pitch, pitch,
+        )  # fmt: skip
         return u_tail, u_main, tail_sat, main_sat

@@ -530,7 +530,7 @@ def test_the_summary_line_lists_only_the_files_written(tmp_path):
 
 def test_the_default_engine_is_the_batch_engine_where_the_runs_are_lanes(tmp_path):
     """sweep without an engine: batch where every probed run is a lane (and numba compiles them), local
-    as soon as one is not (here: lab sensors drawn as a choice); the table is the serial engine's."""
+    as soon as one is not (here: the rigid-body plant drawn as a choice); the table is the serial engine's."""
     from smpid_mujoco.campaign.engines import default_engine
 
     pytest.importorskip("numba")
@@ -540,5 +540,8 @@ def test_the_default_engine_is_the_batch_engine_where_the_runs_are_lanes(tmp_pat
     chosen = sweep(campaign, tmp_path / "default", quiet=True, report=False).table
     assert chosen.equals(sweep(campaign, tmp_path / "serial", engine_name="serial", quiet=True, report=False).table)
     text = path.read_text().replace("[vary]\n", "[vary]\nsensors.noise_yaw = {choice = [0.0, 0.001]}\n")
+    (tmp_path / "noisy.toml").write_text(text)
+    assert default_engine(load_campaign(tmp_path / "noisy.toml")) == "batch"  # sensors are lanes
+    text = path.read_text().replace("[vary]\n", '[vary]\nplant.kind = {choice = ["analytic", "rigid"]}\n')
     (tmp_path / "noisy.toml").write_text(text)
     assert default_engine(load_campaign(tmp_path / "noisy.toml")) == "local"

@@ -635,7 +635,9 @@ def test_the_rotor_estimate_is_the_analytic_plants_rotor_state(name):
         moved = max(moved, abs(plant.internal()[0]))
     rotors = dict(model.rotors)
     assert moved > 1.0
-    assert (act._x[rotors["tail_rotor"]], act._x[rotors["main_rotor"]]) == pytest.approx(plant.internal(), abs=1e-12)
+    assert (act.estimate[rotors["tail_rotor"]], act.estimate[rotors["main_rotor"]]) == pytest.approx(
+        plant.internal(), abs=1e-12
+    )
 
 
 @pytest.mark.parametrize("deg", [10, 20])
@@ -652,7 +654,7 @@ def test_the_feedforwards_alone_hold_the_beam_where_the_model_balances(deg):
         pitch = act.rest + math.radians(deg)
         u_hold = hold_voltages(model, p, pitch)
         x = model.rest_state(p, pitch, *u_hold)
-        act._x = list(x)
+        act.estimate = tuple(x)
         act.measure(x[model.index["yaw"]], pitch - act.rest, 0.0, 0.0)
         u_tail, u_main, _, _ = act.apply(0.0, 0.0, pitch - act.rest)
         assert (u_tail, u_main) == pytest.approx(u_hold, rel=rel)

@@ -1,7 +1,7 @@
 """A TRMS model of :mod:`smpid_mujoco.trms` integrated from its own equations by fixed-step RK4.
 
 The analytic form of every identified model: the model's right-hand side in
-voltage actuation, the inputs held over each step. Outputs follow the project's
+voltage actuation (kernels/identified.py), the inputs held over each step. Outputs follow the project's
 convention for every model: yaw as published, pitch measured from the model's own
 rest position (rotors off), the rest angle above horizontal in ``describe()``.
 The rotor states of ``InitialState`` are the model's own (``main_rotor``,
@@ -12,9 +12,10 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
+from ..kernels import identified
 from ..schema import INPUT_UNITS, InitialState
 from ..trms.base import Model, rest_pitch
-from .base import rk4_step, substeps
+from .base import substeps
 
 
 class ModelPlant:
@@ -22,7 +23,7 @@ class ModelPlant:
 
     def __init__(self, model: Model, params, physics_step: float):
         self.model, self.params, self.physics_step = model, params, physics_step
-        self._f = model.derivatives(params)
+        self.code, self.constants = model.kernel, model.constants(params)  # kernels/identified.py's
         self.rest = model.rest_pitch(params) if model.rest_pitch is not None else rest_pitch(model, params)
         i = model.index
         self._i = (i["yaw"], i["pitch"], i["yaw_rate"], i["pitch_rate"])
@@ -44,17 +45,16 @@ class ModelPlant:
             x[rotors["main_rotor"]] = initial.main_rotor
         if "tail_rotor" in rotors:
             x[rotors["tail_rotor"]] = initial.tail_rotor
-        self._x = x
+        self._x = tuple(x)
 
     def disturb(self, yaw_moment: float, pitch_moment: float) -> None:
         self._d = (yaw_moment, pitch_moment)
 
     def step(self, u_tail: float, u_main: float, dt: float) -> None:
-        f, h, x = self._f, self.physics_step, self._x
+        code, K, h, x = self.code, self.constants, self.physics_step, self._x
         d_yaw, d_pitch = self._d
-        g = lambda s: f(s, u_tail, u_main, d_yaw, d_pitch)  # noqa: E731
         for _ in range(substeps(dt, h)):
-            x = rk4_step(g, x, h)
+            x = identified.rk4(code, K, x, u_tail, u_main, d_yaw, d_pitch, h)
         self._x = x
 
     def observe(self) -> tuple[float, float, float, float]:

@@ -56,9 +56,10 @@ import mujoco
 import numpy as np
 
 from ..errors import InputError
+from ..kernels.rotondo2013 import two_sided as _two_sided
 from ..model import machine_spec, place_rotors
 from ..schema import INPUT_UNITS, InitialState
-from ..trms.rotondo2013 import Rotondo2013Params, _two_sided, thrusts
+from ..trms.rotondo2013 import Rotondo2013Params, thrusts
 from ..trms.tastemirov2017 import TASTEMIROV2017, Tastemirov2017Params
 from .base import PlantFailure, substeps
 from .mujoco_plant import _WARNINGS, _capture_mujoco_warnings

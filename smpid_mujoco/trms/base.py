@@ -28,6 +28,8 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from ..kernels.identified import settled_speed  # noqa: F401 - re-exported: the models' motors' steady state
+
 State = Sequence[float]
 
 
@@ -51,25 +53,12 @@ class Model:
     rotor_unit: str = ""  # the unit of the rotor states, where the model has one ("" -> "<name> rotor unit")
     # params -> (main, tail) thrust lever arms [m]: where the machine is drawn with its rotors
     lever_arms: Callable[[object], tuple[float, float]] = lambda p: (p.l_m, p.l_t)
+    kernel: int = 0  # kernels.identified.CODES: the model's equations as kernels (0: the standard model's own)
+    constants: Callable[[object], tuple[float, ...]] | None = None  # params -> the kernel's constants
 
     @property
     def rotor_state_unit(self) -> str:
         return self.rotor_unit or f"{self.name} rotor unit"
-
-
-def settled_speed(drive: float, loss: float, forward: float, reverse: float, u: float) -> float:
-    """The speed a DC-motor-driven rotor settles at under a held voltage u.
-
-    drive*u = loss*w + k*w|w| with k = forward (w >= 0) or reverse: the root of the quadratic
-    written without cancellation, 2a / (loss + sqrt(loss^2 + 4 k a)), a = |drive*u|. Both
-    identified models' motors have this steady state.
-    """
-    target = drive * u
-    a = abs(target)
-    if a == 0.0:
-        return 0.0
-    k = forward if target > 0.0 else reverse
-    return math.copysign(2.0 * a / (loss + math.sqrt(loss * loss + 4.0 * k * a)), target)
 
 
 def _accelerations(model: Model, params, pitch: float, u_tail: float, u_main: float) -> tuple[float, float]:

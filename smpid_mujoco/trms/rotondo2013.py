@@ -31,8 +31,11 @@ import math
 from dataclasses import dataclass
 
 from ..config import setting
-from .base import Model, settled_speed
+from ..kernels import identified
+from ..kernels import rotondo2013 as kernel
+from .base import Model
 
+CODE = identified.CODES["rotondo2013"]
 _SRC = "Rotondo, Nejjari & Puig 2013, as in arielmb94/CHRONOS-MPC examples/TRMS/TRMS_sim_lpv.m (function TRMS)"
 _LIM = "arielmb94/CHRONOS-MPC examples/TRMS/TRMS_basic/TRMS_init.m (u_min, u_max)"
 
@@ -186,78 +189,43 @@ class Rotondo2013Params:
         return self.K_D * c * c + self.K_E * s * s + self.K_F
 
 
-def _two_sided(forward: float, reverse: float, w: float) -> float:
-    """The implementation's w|w|-type parabola: k+ w^2 for w >= 0, -k- w^2 below."""
-    return forward * w * w if w >= 0.0 else -reverse * w * w
+def constants(p: Rotondo2013Params) -> tuple[float, ...]:
+    """The kernel's constants (kernels/rotondo2013.py, NAMES order), computed from the parameter set once."""
+    ka, ra = p.k_a, p.R_a
+    values = dict(
+        tail_in=ka * p.k_1 / (p.J_tr * ra), tail_loss=p.B_tr / p.J_tr + ka * ka / (p.J_tr * ra), J_tr=p.J_tr,
+        main_torque_in=ka * p.k_2 / ra, main_torque_loss=p.B_mr + ka * ka / ra, J_mr=p.J_mr, KA_KB=p.K_A - p.K_B,
+        KC=p.K_C, KD=p.K_D, KE=p.K_E, KF=p.K_F, KH=p.K_H, Jv=p.J_v, rest=p.rest_pitch,
+        tail_drive=ka * p.k_1 / ra, tail_rest_loss=p.B_tr + ka * ka / ra, main_drive=ka * p.k_2 / ra,
+        main_rest_loss=p.B_mr + ka * ka / ra,
+    )  # fmt: skip
+    return tuple(float(values[n]) if n in values else float(getattr(p, n)) for n in kernel.NAMES)
 
 
 def thrusts(p: Rotondo2013Params, w_h: float, w_v: float) -> tuple[float, float]:
     """Tail and main thrust [N] at the rotor speeds (f2, f5)."""
-    return _two_sided(p.k_fhp, p.k_fhn, w_h), _two_sided(p.k_fvp, p.k_fvn, w_v)
+    return kernel.two_sided(p.k_fhp, p.k_fhn, w_h), kernel.two_sided(p.k_fvp, p.k_fvn, w_v)
 
 
 def derivatives(p: Rotondo2013Params):
-    """The right-hand side f(x, u_tail, u_main) of the module docstring, x in the implementation's order;
-    q_yaw, q_pitch: external axis moments [N*m] (added to the axis moment sums)."""
-    ka, ra = p.k_a, p.R_a
-    tail_in, tail_loss = ka * p.k_1 / (p.J_tr * ra), p.B_tr / p.J_tr + ka * ka / (p.J_tr * ra)
-    main_torque_in, main_torque_loss = ka * p.k_2 / ra, p.B_mr + ka * ka / ra
-    KA_KB, KC, KD, KE, KF, KH, Jv = p.K_A - p.K_B, p.K_C, p.K_D, p.K_E, p.K_F, p.K_H, p.J_v
-    rest = p.rest_pitch
-
-    def f(x, u_tail: float, u_main: float, q_yaw: float = 0.0, q_pitch: float = 0.0):
-        w_h, W_h, th_h, w_v, W_v, th_v = x
-        c, s = math.cos(th_v), math.sin(th_v)
-        j_h = KD * c * c + KE * s * s + KF
-        f2, f5 = thrusts(p, w_h, w_v)
-        f3 = (p.k_chp if th_h >= 0.0 else p.k_chn) * th_h
-        d = th_v - rest
-        f6 = (p.k_cvp if th_v >= rest else p.k_cvn) * d * d
-        main_torque = main_torque_in * u_main - main_torque_loss * w_v - _two_sided(p.k_tvp, p.k_tvn, w_v)
-        dw_h = tail_in * u_tail - tail_loss * w_h - _two_sided(p.k_thp, p.k_thn, w_h) / p.J_tr
-        dW_h = (
-            (p.l_t * f2 * c - p.k_oh * W_h - f3 + f6 + q_yaw) / j_h
-            + p.k_m * w_v * s * W_v * (KD * c * c - KE * s * s - KF - 2.0 * KE * c * c) / (j_h * j_h)
-            + p.k_m * c * main_torque / (p.J_mr * j_h)
-        )
-        dW_v = (
-            p.l_m * f5
-            + p.k_g * W_h * f5 * c
-            - p.k_ov * W_v
-            + p.g * (KA_KB * c - KC * s)
-            - W_h * W_h * KH * s * c
-            + q_pitch
-        ) / Jv
-        return dw_h, dW_h, W_h, main_torque / p.J_mr, dW_v, W_v
-
-    return f
+    """The right-hand side f(x, u_tail, u_main) of the module docstring (kernels/rotondo2013.py), x in the
+    implementation's order; q_yaw, q_pitch: external axis moments [N*m] (added to the axis moment sums)."""
+    K = constants(p)
+    f = kernel.derivatives
+    return lambda x, u_tail, u_main, q_yaw=0.0, q_pitch=0.0: f(K, x, u_tail, u_main, q_yaw, q_pitch)
 
 
 def settled_speeds(p: Rotondo2013Params, u_tail: float, u_main: float) -> tuple[float, float]:
-    ka, ra = p.k_a, p.R_a
-    w_h = settled_speed(ka * p.k_1 / ra, p.B_tr + ka * ka / ra, p.k_thp, p.k_thn, u_tail)
-    w_v = settled_speed(ka * p.k_2 / ra, p.B_mr + ka * ka / ra, p.k_tvp, p.k_tvn, u_main)
-    return w_h, w_v
-
-
-def _speed_for_thrust(thrust: float, forward: float, reverse: float) -> float:
-    """The rotor speed whose thrust is ``thrust`` (the inverse of the two-sided parabola)."""
-    return math.sqrt(thrust / forward) if thrust >= 0.0 else -math.sqrt(-thrust / reverse)
+    return identified.settled_speeds(CODE, constants(p), u_tail, u_main)
 
 
 def voltages_for(p: Rotondo2013Params, m_tail: float, m_main: float) -> tuple[float, float]:
     """The held voltages whose settled rotors give the axis moments l_t f2 and l_m f5 (a static inversion)."""
-    ka, ra = p.k_a, p.R_a
-    w_h = _speed_for_thrust(m_tail / p.l_t, p.k_fhp, p.k_fhn)
-    w_v = _speed_for_thrust(m_main / p.l_m, p.k_fvp, p.k_fvn)
-    u_tail = ((p.B_tr + ka * ka / ra) * w_h + _two_sided(p.k_thp, p.k_thn, w_h)) / (ka * p.k_1 / ra)
-    u_main = ((p.B_mr + ka * ka / ra) * w_v + _two_sided(p.k_tvp, p.k_tvn, w_v)) / (ka * p.k_2 / ra)
-    return u_tail, u_main
+    return kernel.voltages_for(constants(p), m_tail, m_main)
 
 
 def rest_state(p: Rotondo2013Params, pitch: float, u_tail: float, u_main: float) -> list[float]:
-    w_h, w_v = settled_speeds(p, u_tail, u_main)
-    return [w_h, 0.0, 0.0, w_v, 0.0, pitch]
+    return list(identified.rest_state(CODE, constants(p), pitch, u_tail, u_main))
 
 
 ROTONDO2013 = Model(
@@ -274,4 +242,6 @@ ROTONDO2013 = Model(
     rotors=(("tail_rotor", 0), ("main_rotor", 3)),
     voltages_for=voltages_for,
     thrusts=thrusts,
+    kernel=CODE,
+    constants=constants,
 )

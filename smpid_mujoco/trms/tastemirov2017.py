@@ -46,8 +46,11 @@ import math
 from dataclasses import dataclass
 
 from ..config import setting
-from .base import Model, settled_speed
+from ..kernels import identified
+from ..kernels import tastemirov2017 as kernel
+from .base import Model
 
+CODE = identified.CODES["tastemirov2017"]
 _PAR = "Tastemirov et al. 2017, as in oelisei/TRMS Model/load_TRMS_Model_Parameters.m"
 _EQ = "oelisei/TRMS Model/lib_Lagrangian_Model_Nonlinear.slx (a mask parameter: the initial yaw)"
 _LIM = "the Feedback 33-220 motor input limit (docs/trms-model.md); not in the implementation"
@@ -115,86 +118,40 @@ class Tastemirov2017Params:
         return self.Ipsi - self.It1 - self.H(psi) ** 2 / self.J(psi)
 
 
-def _sq(w: float) -> float:
-    return w * abs(w)
+def constants(p: Tastemirov2017Params) -> tuple[float, ...]:
+    """The kernel's constants (kernels/tastemirov2017.py, NAMES order): the parameters, the rest pitch and
+    the motors' (drive, loss) at rest: k_t k_u/R per volt, f_v + k_t k_v/R per rad/s."""
+    values = dict(
+        rest=p.rest_pitch, main_drive=p.ktm * p.kum / p.Rm, main_loss=p.fvm + p.ktm * p.kvm / p.Rm,
+        tail_drive=p.ktt * p.kut / p.Rt, tail_loss=p.fvt + p.ktt * p.kvt / p.Rt,
+    )  # fmt: skip
+    return tuple(float(values[n]) if n in values else float(getattr(p, n)) for n in kernel.NAMES)
 
 
 def derivatives(p: Tastemirov2017Params):
-    """The right-hand side f(x, u_tail, u_main) of the module docstring; q_yaw, q_pitch: external moments."""
-
-    def f(x, u_tail: float, u_main: float, q_yaw: float = 0.0, q_pitch: float = 0.0):
-        psi, dpsi, phi, dphi, wm, wt = x
-        c, s = math.cos(psi), math.sin(psi)
-        s2 = math.sin(2.0 * psi)
-        i_m = (p.kum * u_main - p.kvm * wm) / p.Rm
-        i_t = (p.kut * u_tail - p.kvt * wt) / p.Rt
-        j = p.Iphi + (p.Ic - p.Im1) * c * c
-        h = p.Hy * s + p.Hz * c
-        t_m = -p.Crm * _sq(wm) + p.Im1 * dpsi * dphi * s - p.fvm * wm + p.ktm * i_m
-        q_phi = (
-            -p.Cc * (phi - p.phi_zero)
-            + p.Ctt * p.lt * _sq(wt) * c
-            + p.Ic * dpsi * dphi * s2
-            + p.Im1 * dpsi * wm * s
-            + dpsi * dpsi * (p.Hy * c - p.Hz * s)
-            - p.fvphi * dphi
-            - p.fcphi * math.tanh(20.0 * dphi)
-            - (t_m + p.Crm * _sq(wm)) * c
-            + q_yaw
-        )
-        q_psi = (
-            p.Ctm * p.lm * _sq(wm)
-            - p.Gy * c
-            + p.Gz * s
-            - 0.5 * p.Ic * dphi * dphi * s2
-            - p.Im1 * dphi * wm * s
-            - p.fvpsi * dpsi
-            + p.fvt * wt
-            - p.fcpsi * math.tanh(20.0 * dpsi)
-            - p.ktt * i_t
-            + q_pitch
-        )
-        ddpsi = (q_psi + h * q_phi / j) / (p.Ipsi - p.It1 - h * h / j)
-        ddphi = (q_phi + h * ddpsi) / j
-        dwm = (t_m - p.Im1 * ddphi * c) / p.Im1
-        dwt = (-p.Crt * _sq(wt) - p.It1 * ddpsi - p.fvt * wt + p.ktt * i_t) / p.It1
-        return dpsi, ddpsi, dphi, ddphi, dwm, dwt
-
-    return f
-
-
-def _motor(p: Tastemirov2017Params) -> tuple[tuple[float, float], tuple[float, float]]:
-    """(drive, loss) of the main and the tail motor at rest: k_t k_u/R per volt, f_v + k_t k_v/R per rad/s."""
-    return (
-        (p.ktm * p.kum / p.Rm, p.fvm + p.ktm * p.kvm / p.Rm),
-        (p.ktt * p.kut / p.Rt, p.fvt + p.ktt * p.kvt / p.Rt),
-    )
+    """The right-hand side f(x, u_tail, u_main) of the module docstring (kernels/tastemirov2017.py);
+    q_yaw, q_pitch: external moments."""
+    K = constants(p)
+    f = kernel.derivatives
+    return lambda x, u_tail, u_main, q_yaw=0.0, q_pitch=0.0: f(K, x, u_tail, u_main, q_yaw, q_pitch)
 
 
 def settled_speeds(p: Tastemirov2017Params, u_tail: float, u_main: float) -> tuple[float, float]:
-    (dm, lm), (dt, lt) = _motor(p)
-    return settled_speed(dt, lt, p.Crt, p.Crt, u_tail), settled_speed(dm, lm, p.Crm, p.Crm, u_main)
+    return identified.settled_speeds(CODE, constants(p), u_tail, u_main)
 
 
 def thrusts(p: Tastemirov2017Params, w_t: float, w_m: float) -> tuple[float, float]:
     """Tail and main thrust [N] at the rotor speeds."""
-    return p.Ctt * _sq(w_t), p.Ctm * _sq(w_m)
+    return p.Ctt * kernel.sq(w_t), p.Ctm * kernel.sq(w_m)
 
 
 def voltages_for(p: Tastemirov2017Params, m_tail: float, m_main: float) -> tuple[float, float]:
     """The held voltages whose settled rotors give the thrust moments C_tt l_t w|w| and C_tm l_m w|w|."""
-    (dm, lm), (dt, lt) = _motor(p)
-
-    def speed(moment: float, coefficient: float, arm: float) -> float:
-        return math.copysign(math.sqrt(abs(moment) / (coefficient * arm)), moment)
-
-    w_t, w_m = speed(m_tail, p.Ctt, p.lt), speed(m_main, p.Ctm, p.lm)
-    return (lt * w_t + p.Crt * _sq(w_t)) / dt, (lm * w_m + p.Crm * _sq(w_m)) / dm
+    return kernel.voltages_for(constants(p), m_tail, m_main)
 
 
 def rest_state(p: Tastemirov2017Params, pitch: float, u_tail: float, u_main: float) -> list[float]:
-    w_t, w_m = settled_speeds(p, u_tail, u_main)
-    return [pitch, 0.0, p.phi_zero, 0.0, w_m, w_t]
+    return list(identified.rest_state(CODE, constants(p), pitch, u_tail, u_main))
 
 
 TASTEMIROV2017 = Model(
@@ -212,5 +169,7 @@ TASTEMIROV2017 = Model(
     voltages_for=voltages_for,
     thrusts=thrusts,
     rotor_unit="rad/s",
+    kernel=CODE,
+    constants=constants,
     lever_arms=lambda p: (p.lm, p.lt),
 )

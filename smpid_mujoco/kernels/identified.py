@@ -1,0 +1,194 @@
+"""The two identified TRMS models behind one interface, and their voltage actuation (ModelVoltages).
+
+``code`` names the model (CODES: 1 rotondo2013, 2 tastemirov2017; kernels/rotondo2013.py and
+kernels/tastemirov2017.py hold each one's equations, ``K`` its constants); every state is a 6-tuple in
+the model's own order (INDEX says where yaw, pitch, their rates and the two rotors sit). The actuation
+is actuation.ModelVoltages's arithmetic (its docstring gives the three model-based additions); its
+estimate of the model's state, the body measured and the rotors integrated, goes in and comes out.
+"""
+
+from __future__ import annotations
+
+import math
+
+from . import rotondo2013, tastemirov2017
+
+CODES = {"rotondo2013": 1, "tastemirov2017": 2}
+
+
+def settled_speed(drive, loss, forward, reverse, u):
+    """The speed a DC-motor-driven rotor settles at under a held voltage u.
+
+    drive*u = loss*w + k*w|w| with k = forward (w >= 0) or reverse: the root of the quadratic written
+    without cancellation, 2a / (loss + sqrt(loss^2 + 4 k a)), a = |drive*u|. Both identified models'
+    motors have this steady state."""
+    target = drive * u
+    a = abs(target)
+    if a == 0.0:
+        return 0.0
+    k = forward if target > 0.0 else reverse
+    return math.copysign(2.0 * a / (loss + math.sqrt(loss * loss + 4.0 * k * a)), target)
+
+
+def index(code):
+    """Where (yaw, yaw rate, pitch, pitch rate, tail rotor, main rotor) sit in the model's state."""
+    if code == 1:
+        return 2, 1, 5, 4, 0, 3
+    return 2, 3, 0, 1, 5, 4
+
+
+def rest(code, K):
+    """The pitch at which the beam rests with the motors off [rad above horizontal]."""
+    return K[rotondo2013.REST] if code == 1 else K[tastemirov2017.REST]
+
+
+def limits(code, K):
+    """(|u_tail|, |u_main|) limits [V]."""
+    if code == 1:
+        return K[rotondo2013.U_TAIL_MAX], K[rotondo2013.U_MAIN_MAX]
+    return K[tastemirov2017.U_MAX], K[tastemirov2017.U_MAX]
+
+
+def derivatives(code, K, x, u_tail, u_main, q_yaw, q_pitch):
+    """The model's x' (voltages [V], external axis moments [N*m])."""
+    if code == 1:
+        return rotondo2013.derivatives(K, x, u_tail, u_main, q_yaw, q_pitch)
+    return tastemirov2017.derivatives(K, x, u_tail, u_main, q_yaw, q_pitch)
+
+
+def rk4(code, K, x, u_tail, u_main, q_yaw, q_pitch, h):
+    """One classical fourth-order Runge-Kutta step of the model, inputs held (plants.base.rk4_step's)."""
+    half = 0.5 * h
+    a = derivatives(code, K, x, u_tail, u_main, q_yaw, q_pitch)
+    x2 = (x[0] + half * a[0], x[1] + half * a[1], x[2] + half * a[2], x[3] + half * a[3], x[4] + half * a[4],
+          x[5] + half * a[5])  # fmt: skip
+    b = derivatives(code, K, x2, u_tail, u_main, q_yaw, q_pitch)
+    x3 = (x[0] + half * b[0], x[1] + half * b[1], x[2] + half * b[2], x[3] + half * b[3], x[4] + half * b[4],
+          x[5] + half * b[5])  # fmt: skip
+    c = derivatives(code, K, x3, u_tail, u_main, q_yaw, q_pitch)
+    x4 = (x[0] + h * c[0], x[1] + h * c[1], x[2] + h * c[2], x[3] + h * c[3], x[4] + h * c[4], x[5] + h * c[5])
+    d = derivatives(code, K, x4, u_tail, u_main, q_yaw, q_pitch)
+    h6 = h / 6.0
+    return (
+        x[0] + h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]),
+        x[1] + h6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]),
+        x[2] + h6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2]),
+        x[3] + h6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3]),
+        x[4] + h6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4]),
+        x[5] + h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5]),
+    )
+
+
+def voltages_for(code, K, m_tail, m_main):
+    """The held voltages whose settled rotors give the thrust moments m_tail, m_main [N*m]."""
+    if code == 1:
+        return rotondo2013.voltages_for(K, m_tail, m_main)
+    return tastemirov2017.voltages_for(K, m_tail, m_main)
+
+
+def settled_speeds(code, K, u_tail, u_main):
+    """(tail, main) rotor speeds settled under held voltages."""
+    if code == 1:
+        r = rotondo2013
+        return (settled_speed(K[r.TAIL_DRIVE], K[r.TAIL_REST_LOSS], K[r.K_THP], K[r.K_THN], u_tail),
+                settled_speed(K[r.MAIN_DRIVE], K[r.MAIN_REST_LOSS], K[r.K_TVP], K[r.K_TVN], u_main))  # fmt: skip
+    t = tastemirov2017
+    return (settled_speed(K[t.TAIL_DRIVE], K[t.TAIL_LOSS], K[t.CRT], K[t.CRT], u_tail),
+            settled_speed(K[t.MAIN_DRIVE], K[t.MAIN_LOSS], K[t.CRM], K[t.CRM], u_main))  # fmt: skip
+
+
+def replaced(x, i, v):
+    """x with x[i] = v (a 6-tuple)."""
+    return (v if i == 0 else x[0], v if i == 1 else x[1], v if i == 2 else x[2], v if i == 3 else x[3],
+            v if i == 4 else x[4], v if i == 5 else x[5])  # fmt: skip
+
+
+def rest_state(code, K, pitch, u_tail, u_main):
+    """The state resting at ``pitch`` (above horizontal) with held voltages: rates zero, rotors settled."""
+    w_tail, w_main = settled_speeds(code, K, u_tail, u_main)
+    if code == 1:
+        return w_tail, 0.0, 0.0, w_main, 0.0, pitch
+    return pitch, 0.0, K[tastemirov2017.PHI_ZERO], 0.0, w_main, w_tail
+
+
+def inertias(code, K, pitch):
+    """(yaw, pitch) nominal inertias at ``pitch`` above horizontal [kg*m^2]."""
+    if code == 1:
+        return rotondo2013.yaw_inertia(K, pitch), K[rotondo2013.JV]
+    return tastemirov2017.yaw_inertia(K, pitch), tastemirov2017.pitch_inertia(K, pitch)
+
+
+def gravity_moment(code, K, pitch):
+    """The pitch moment that holds the beam still at ``pitch`` (above horizontal), motors off [N*m]: minus
+    the nominal pitch inertia times the pitch acceleration of the rest state there."""
+    i_pitch = index(code)[3]
+    return -inertias(code, K, pitch)[1] * derivatives(code, K, rest_state(code, K, pitch, 0.0, 0.0), 0.0, 0.0, 0.0,
+                                                      0.0)[i_pitch]  # fmt: skip
+
+
+def measured(code, K, x, yaw, pitch, yaw_rate, pitch_rate):
+    """The estimate x with the body state measured this step (pitch from rest)."""
+    iy, iyr, ip, ipr, _, _ = index(code)
+    x = replaced(x, iy, yaw)
+    x = replaced(x, ip, rest(code, K) + pitch)
+    x = replaced(x, iyr, yaw_rate)
+    return replaced(x, ipr, pitch_rate)
+
+
+def _yaw_acceleration(code, K, x, u_main, w_tail):
+    iy, iyr, ip, ipr, it, im = index(code)
+    return derivatives(code, K, replaced(x, it, w_tail), 0.0, u_main, 0.0, 0.0)[iyr]
+
+
+def tail_for(code, K, x, inertia_yaw, m_yaw, u_main, pitch):
+    """The tail thrust moment that gives the yaw moment m_yaw on top of everything else the model predicts
+    (actuation.ModelVoltages._tail_for's docstring)."""
+    rest_acceleration = _yaw_acceleration(code, K, x, u_main, 0.0)
+    probe = 0.01  # N*m: a thrust moment well inside every model's range
+    u_tail, u_main_probe = voltages_for(code, K, probe, 0.0)
+    w_probe = rest_state(code, K, rest(code, K) + pitch, u_tail, u_main_probe)
+    w_tail = w_probe[index(code)[4]]
+    lever = inertia_yaw * (_yaw_acceleration(code, K, x, u_main, w_tail) - rest_acceleration) / probe
+    return (m_yaw - inertia_yaw * rest_acceleration) / lever
+
+
+def lead(code, K, x, u_tail, u_main, target_tail, target_main, lag):
+    """Voltages that ask each rotor for w' = (w* - w)/Tc (the rotor equations are affine in the voltage)."""
+    it, im = index(code)[4], index(code)[5]
+    base = derivatives(code, K, x, u_tail, u_main, 0.0, 0.0)
+    out_tail, out_main = u_tail, u_main
+    slope = derivatives(code, K, x, u_tail + 1.0, u_main, 0.0, 0.0)[it] - base[it]
+    if slope != 0.0:
+        out_tail = u_tail + ((target_tail - x[it]) / lag - base[it]) / slope
+    slope = derivatives(code, K, x, u_tail, u_main + 1.0, 0.0, 0.0)[im] - base[im]
+    if slope != 0.0:
+        out_main = u_main + ((target_main - x[im]) / lag - base[im]) / slope
+    return out_tail, out_main
+
+
+def actuate(code, K, inertia_yaw, inertia_pitch, gravity, cross, lag, dt, x, v_yaw, v_pitch, pitch):
+    """The voltages for the controllers' outputs v_yaw, v_pitch at the measured pitch (from rest), and the
+    estimate one step on: (u_tail, u_main, tail saturated, main saturated, x)."""
+    tail_limit, main_limit = limits(code, K)
+    r = rest(code, K)
+    m_pitch = inertia_pitch * v_pitch
+    if gravity:  # the model's own gravity moment at the measured pitch
+        m_pitch += gravity_moment(code, K, r + pitch)
+    m_yaw = inertia_yaw * v_yaw
+    if cross:
+        u_main = voltages_for(code, K, 0.0, m_pitch)[1]
+        u_main = max(-main_limit, min(main_limit, u_main))
+        m_yaw = tail_for(code, K, x, inertia_yaw, m_yaw, u_main, pitch)
+    u_tail, u_main = voltages_for(code, K, m_yaw, m_pitch)
+    if lag > 0.0:
+        settled = rest_state(code, K, r + pitch, u_tail, u_main)
+        i = index(code)
+        u_tail, u_main = lead(code, K, x, u_tail, u_main, settled[i[4]], settled[i[5]], lag)
+    tail_sat, main_sat = abs(u_tail) > tail_limit, abs(u_main) > main_limit
+    if tail_sat:
+        u_tail = math.copysign(tail_limit, u_tail)
+    if main_sat:
+        u_main = math.copysign(main_limit, u_main)
+    if cross or lag > 0.0:  # advance the rotor estimate over the step
+        x = rk4(code, K, x, u_tail, u_main, 0.0, 0.0, dt)
+    return u_tail, u_main, tail_sat, main_sat, x
