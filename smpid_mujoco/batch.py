@@ -36,6 +36,7 @@ import dataclasses
 
 import numpy as np
 
+from .actuation import ModelVoltages
 from .batch_kernel import (
     COMPILED,
     COND,
@@ -69,7 +70,7 @@ def batchable(scenario: Scenario, kernel: str = "auto") -> bool:
     kernel is the same functions)."""
     _kernel(kernel)
     p, c = scenario.plant, scenario.controller
-    return p.kind == "analytic" and p.model == "standard" and c.kind in (*_LAW_KINDS, "pid")
+    return p.kind == "analytic" and c.kind in (*_LAW_KINDS, "pid")
 
 
 def _extended(scenario: Scenario) -> bool:
@@ -104,6 +105,8 @@ def _extras(policy) -> list[float]:
     """A lane's row of batch_kernel.EXT, read from its own actuation object (its constants as it computed
     them: the kernel repeats only its per-step arithmetic)."""
     a = policy.actuation
+    if isinstance(a, ModelVoltages):  # an identified model's actuation: kernels.identified, not these
+        return [0.0] * len(EXT)
     rotor = getattr(a, "rotor_mode", False)
     main, tail = (a.main_motor, a.tail_motor) if rotor else (None, None)
     cr = a.cross
@@ -216,7 +219,7 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     compiled = _kernel(kernel)
     first, plants, policies = _lanes_of(scenarios, lambda s: batchable(s, kernel), "run_batch")
     n_steps, dt, h, actuation, friction, vs = first
-    par = {k: np.array([getattr(s.params, k) for s in scenarios], dtype=float) for k in _PARAMS}
+    par = {k: np.array([getattr(s.params, k, 0.0) for s in scenarios], dtype=float) for k in _PARAMS}
     references = _references(scenarios, plants, dt)
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
@@ -227,6 +230,24 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     return _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k, ext, extended)
 
 
+def _identified(policies, plants, standard_model) -> tuple:
+    """The identified models' lanes as batch_kernel reads them (its docstring: model, Km, xm0, mact), from
+    each lane's own plant and actuation (plants.model_plant.ModelPlant, actuation.ModelVoltages)."""
+    n = len(policies)
+    model = np.zeros(n, dtype=np.int64)
+    rows = [() if std else policy.actuation.constants for policy, std in zip(policies, standard_model)]
+    Km = np.zeros((n, max(1, *(len(r) for r in rows))))
+    xm0, mact = np.zeros((n, 12)), np.zeros((n, 6))
+    for i, (policy, plant, std) in enumerate(zip(policies, plants, standard_model)):
+        if std:
+            continue
+        a = policy.actuation
+        model[i], Km[i, : len(rows[i])] = a.code, rows[i]
+        xm0[i] = (*plant.state, *a.estimate)
+        mact[i] = (a.inertia_yaw, a.inertia_pitch, float(a.gravity), float(a.cross_reaction), a.lag, a.rest)
+    return model, Km, xm0, mact
+
+
 def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k, ext, extended):
     """run_batch through batch_kernel's loop ``run`` (compiled or not): the lanes as trajectories."""
     n_steps, dt, h, actuation, friction, vs = first
@@ -234,12 +255,16 @@ def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max
     n = len(scenarios)
     P = np.column_stack([par[name] for name in _PARAMS])
     law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
-    if rotor:
-        gains = [(p.actuation.main_motor.gain, p.actuation.tail_motor.gain, p.actuation.u_max) for p in policies]
-    else:
-        gains = [(1.0, 1.0, 0.0)] * n
+    standard_model = [not isinstance(p.actuation, ModelVoltages) for p in policies]
+    gains = [
+        (p.actuation.main_motor.gain, p.actuation.tail_motor.gain, p.actuation.u_max)
+        if rotor and std
+        else (1.0, 1.0, 0.0)
+        for p, std in zip(policies, standard_model)
+    ]
     act = np.array([(p.actuation.inertia_yaw, p.actuation.inertia_pitch, *g) for p, g in zip(policies, gains)])
-    x0 = np.array([plant.state for plant in plants], dtype=float)
+    x0 = np.array([plant.state if std else (0.0,) * 7 for plant, std in zip(plants, standard_model)], dtype=float)
+    model, Km, xm0, mact = _identified(policies, plants, standard_model)
     ref, ref_table, times, values, held_n, referenced = references
     bounds = np.column_stack([max_angle, max_rate])
     rec = np.empty((n, 8, n_steps))
@@ -251,7 +276,8 @@ def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max
     E = np.array(ext, dtype=float).reshape(n, len(EXT))
     cond, noise, dist, line, conditioned = _conditions(scenarios, plants)
     run(n_steps, dt, h, k, rotor, friction_code, vs, P, law, act, x0, ref, bounds, rec, last, rows, status, at,
-        E, extended, cond, noise, dist, line, conditioned, ref_table, times, values, held_n, referenced)  # fmt: skip
+        E, extended, cond, noise, dist, line, conditioned, ref_table, times, values, held_n, referenced,
+        model, Km, xm0, mact)  # fmt: skip
     return _lane_trajectories(scenarios, dt, rec, last, rows, status, at)
 
 
@@ -293,7 +319,7 @@ def mujoco_batchable(scenario: Scenario, kernel: str = "auto") -> bool:
     p, s = scenario.plant, scenario.sensors
     if p.kind != "mujoco" or p.friction == "smooth":
         return False
-    if s.measuring or s.delay or scenario.disturbance.active:  # not yet in the MuJoCo lanes' kernel
+    if p.model != "standard" or s.measuring or s.delay or scenario.disturbance.active:  # not yet MuJoCo lanes
         return False
     return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")), kernel)
 

@@ -21,6 +21,10 @@ from .kernels.conditions import axis_moment as _axis_moment
 from .kernels.conditions import delayed as _delayed
 from .kernels.conditions import encoder as _encoder
 from .kernels.conditions import estimate_rate as _estimate_rate
+from .kernels.identified import actuate as _model_actuate
+from .kernels.identified import index as _index
+from .kernels.identified import measured as _measured
+from .kernels.identified import rk4 as _model_rk4
 from .kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
 from .kernels.law import output as _output
 from .kernels.law import update as _update
@@ -146,7 +150,7 @@ def _voltage(m, a, b, gain, u_max):
 
 def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs, bounds, rec, last, rows, status, at,
            ext, extended, cond, noise, dist, line, conditioned, ref_table, times, values, held_n,
-           referenced):  # fmt: skip
+           referenced, model, Km, xm0, mact):  # fmt: skip
     """Every lane's loop. P: (lane, 21) parameters in batch._PARAMS order; law: (axis, lane, LAW);
     act: (lane, 5) = inertia_yaw, inertia_pitch, main gain, tail gain, u_max; x0: (lane, 7) the state
     [psi, psi', phi, phi', tau1, tau2, MR]; refs: (axis, lane, 3); bounds: (lane, 2) = max angle, rate.
@@ -157,7 +161,12 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
     the two outputs). cond: (lane, COND) the real-machine conditions, noise (lane, 2, step + 1) the measurement
     noise, dist (lane, 2, step) the disturbances' noise, line (lane, 2 max delay) the delay lines, used where
     ``conditioned``. ref_table (axis, lane, REF), times/values (axis, lane, n) the held values and held_n
-    (axis, lane) their counts: the references that are not constant, used where ``referenced``."""
+    (axis, lane) their counts: the references that are not constant, used where ``referenced``.
+    model (lane) the TRMS model (0 the standard model, else kernels.identified.CODES), and for an identified
+    model: Km (lane, n) its constants, xm0 (lane, 12) its initial state and its actuation's initial estimate,
+    mact (lane, 6) its actuation's inertia_yaw, inertia_pitch, gravity, cross-reaction, lag compensation and
+    the rest pitch: the model's analytic plant (plants.model_plant.ModelPlant) and its voltage
+    actuation (actuation.ModelVoltages) in place of the standard model's."""
     n = P.shape[0]
     half = 0.5 * h
     h6 = h / 6.0
@@ -184,6 +193,19 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
         u1 = 0.0
         u2 = 0.0
         d_yaw = d_pitch = 0.0
+        code = model[i]
+        Kl = Km[i]
+        xm = (xm0[i, 0], xm0[i, 1], xm0[i, 2], xm0[i, 3], xm0[i, 4], xm0[i, 5])
+        est = (xm0[i, 6], xm0[i, 7], xm0[i, 8], xm0[i, 9], xm0[i, 10], xm0[i, 11])
+        m_iy, m_ip, m_gravity, m_cross, m_lag, m_rest = (
+            mact[i, 0],
+            mact[i, 1],
+            mact[i, 2],
+            mact[i, 3],
+            mact[i, 4],
+            mact[i, 5],
+        )
+        iy_, iyr_, ip_, ipr_, _, _ = _index(code)
         k = cond[i]
         rate_code, rate_h, rate_c1, rate_c2 = int(k[6]), k[7], k[8], k[9]
         y_started = y_s1 = y_s2 = p_started = p_s1 = p_s2 = 0.0  # the rate estimators' states
@@ -194,7 +216,10 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
         r = rec[i]
         kept = (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
         for step in range(n_steps + 1):
-            yaw, pitch, yaw_rate, pitch_rate = phi, psi, dphi, dpsi
+            if code == 0:
+                yaw, pitch, yaw_rate, pitch_rate = phi, psi, dphi, dpsi
+            else:  # ModelPlant.observe
+                yaw, pitch, yaw_rate, pitch_rate = xm[iy_], xm[ip_] - m_rest, xm[iyr_], xm[ipr_]
             if not (
                 abs(yaw) <= max_angle
                 and abs(pitch) <= max_angle
@@ -241,7 +266,12 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
                 status[i] = 3
                 at[i, 0], at[i, 1] = v_yaw, v_pitch
                 break
-            if extended:
+            if code != 0:  # ModelVoltages.measure, then .apply
+                est = _measured(code, Kl, est, seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate)
+                ut, um, sat_tail, sat_main, est = _model_actuate(
+                    code, Kl, m_iy, m_ip, m_gravity != 0.0, m_cross != 0.0, m_lag, dt, est, v_yaw, v_pitch, seen_pitch
+                )
+            elif extended:
                 ut, um, sat_tail, sat_main, mt, tt, ct, cl = _actuate(
                     e, rotor, v_yaw, v_pitch, seen_pitch, iy, ip, a1, b1, a2, b2, main_gain, tail_gain, u_max,
                     mt, tt, ct, cl,
@@ -265,45 +295,50 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
             gains = (ykp, ykd, yki, pkp, pkd, pki)  # the gains used in this row
             ykp, ykd, yki, yE, yri = _update(cy, ykp, ykd, yki, yE, yri, ye1, ye2, ys, ry, sat_tail)
             pkp, pkd, pki, pE, pri = _update(cp, pkp, pkd, pki, pE, pri, pe1, pe2, ps, rp, sat_main)
-            # ---- AnalyticPlant.step ----
-            if rotor:
-                u1, u2 = um, ut
-            else:
-                t1 = _inverse(um, a1, b1)
-                mr += kc * T0 / Tp * (t1 - tau1)
-                tau1 = t1
-                tau2 = _inverse(ut, a2, b2)
             failed = False
-            for _ in range(substeps):
-                x = (psi, dpsi, phi, dphi, tau1, tau2, mr)
-                a0, a_1, a_2, a_3, a_4, a_5, a_6 = _derivatives(pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x)
-                q2 = x[0] + half * a0
-                b0, b_1, b_2, b_3, b_4, b_5, b_6 = _derivatives(
-                    pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
-                    (q2, x[1] + half * a_1, x[2] + half * a_2, x[3] + half * a_3, x[4] + half * a_4,
-                     x[5] + half * a_5, x[6] + half * a_6),
-                )  # fmt: skip
-                q3 = x[0] + half * b0
-                c0, c_1, c_2, c_3, c_4, c_5, c_6 = _derivatives(
-                    pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
-                    (q3, x[1] + half * b_1, x[2] + half * b_2, x[3] + half * b_3, x[4] + half * b_4,
-                     x[5] + half * b_5, x[6] + half * b_6),
-                )  # fmt: skip
-                q4 = x[0] + h * c0
-                d0, d_1, d_2, d_3, d_4, d_5, d_6 = _derivatives(
-                    pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
-                    (q4, x[1] + h * c_1, x[2] + h * c_2, x[3] + h * c_3, x[4] + h * c_4,
-                     x[5] + h * c_5, x[6] + h * c_6),
-                )  # fmt: skip
-                # math.sin(inf) raises in the serial plant: a plant failure there, at any stage
-                failed = failed or math.isinf(x[0]) or math.isinf(q2) or math.isinf(q3) or math.isinf(q4)
-                psi = x[0] + h6 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
-                dpsi = x[1] + h6 * (a_1 + 2.0 * b_1 + 2.0 * c_1 + d_1)
-                phi = x[2] + h6 * (a_2 + 2.0 * b_2 + 2.0 * c_2 + d_2)
-                dphi = x[3] + h6 * (a_3 + 2.0 * b_3 + 2.0 * c_3 + d_3)
-                tau1 = x[4] + h6 * (a_4 + 2.0 * b_4 + 2.0 * c_4 + d_4)
-                tau2 = x[5] + h6 * (a_5 + 2.0 * b_5 + 2.0 * c_5 + d_5)
-                mr = x[6] + h6 * (a_6 + 2.0 * b_6 + 2.0 * c_6 + d_6)
+            if code != 0:  # ---- ModelPlant.step ----
+                for _ in range(substeps):
+                    xm = _model_rk4(code, Kl, xm, ut, um, d_yaw, d_pitch, h)
+            else:
+                # ---- AnalyticPlant.step ----
+                if rotor:
+                    u1, u2 = um, ut
+                else:
+                    t1 = _inverse(um, a1, b1)
+                    mr += kc * T0 / Tp * (t1 - tau1)
+                    tau1 = t1
+                    tau2 = _inverse(ut, a2, b2)
+                failed = False
+                for _ in range(substeps):
+                    x = (psi, dpsi, phi, dphi, tau1, tau2, mr)
+                    a0, a_1, a_2, a_3, a_4, a_5, a_6 = _derivatives(pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x)
+                    q2 = x[0] + half * a0
+                    b0, b_1, b_2, b_3, b_4, b_5, b_6 = _derivatives(
+                        pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
+                        (q2, x[1] + half * a_1, x[2] + half * a_2, x[3] + half * a_3, x[4] + half * a_4,
+                         x[5] + half * a_5, x[6] + half * a_6),
+                    )  # fmt: skip
+                    q3 = x[0] + half * b0
+                    c0, c_1, c_2, c_3, c_4, c_5, c_6 = _derivatives(
+                        pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
+                        (q3, x[1] + half * b_1, x[2] + half * b_2, x[3] + half * b_3, x[4] + half * b_4,
+                         x[5] + half * b_5, x[6] + half * b_6),
+                    )  # fmt: skip
+                    q4 = x[0] + h * c0
+                    d0, d_1, d_2, d_3, d_4, d_5, d_6 = _derivatives(
+                        pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
+                        (q4, x[1] + h * c_1, x[2] + h * c_2, x[3] + h * c_3, x[4] + h * c_4,
+                         x[5] + h * c_5, x[6] + h * c_6),
+                    )  # fmt: skip
+                    # math.sin(inf) raises in the serial plant: a plant failure there, at any stage
+                    failed = failed or math.isinf(x[0]) or math.isinf(q2) or math.isinf(q3) or math.isinf(q4)
+                    psi = x[0] + h6 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
+                    dpsi = x[1] + h6 * (a_1 + 2.0 * b_1 + 2.0 * c_1 + d_1)
+                    phi = x[2] + h6 * (a_2 + 2.0 * b_2 + 2.0 * c_2 + d_2)
+                    dphi = x[3] + h6 * (a_3 + 2.0 * b_3 + 2.0 * c_3 + d_3)
+                    tau1 = x[4] + h6 * (a_4 + 2.0 * b_4 + 2.0 * c_4 + d_4)
+                    tau2 = x[5] + h6 * (a_5 + 2.0 * b_5 + 2.0 * c_5 + d_5)
+                    mr = x[6] + h6 * (a_6 + 2.0 * b_6 + 2.0 * c_6 + d_6)
             if failed:
                 rows[i] = step
                 status[i] = 2
@@ -442,6 +477,7 @@ if COMPILED:
         jit(f) for f in (_encoder, _estimate_rate, _delayed, _axis_moment)
     )
     _sample = jit(_sample)
+    _model_actuate, _index, _measured, _model_rk4 = (jit(f) for f in (_model_actuate, _index, _measured, _model_rk4))
     _reference, _cross_targets, _cross_mr, _motor_voltage, _actuate = (
         njit(cache=True)(f) for f in (_reference, _cross_targets, _cross_mr, _motor_voltage, _actuate)
     )

@@ -178,6 +178,40 @@ def test_lanes_take_sensors_delay_disturbances_and_every_waveform(name, actuatio
         assert all(np.ptp(lane["yaw_ref"]) > 0.05 for lane in batch)  # the reference moves
 
 
+IDENTIFIED_OPTIONS = {
+    "trms-rotor-models": {},
+    "lab-sensors+delay": CONDITION_OPTIONS["lab-sensors+delay"],
+    "no-feedforwards": {
+        "controller": {"gravity_feedforward": False, "cross_reaction_feedforward": False, "motor_lag_compensation": 0.0}
+    },
+    "disturbances+sine": {**CONDITION_OPTIONS["disturbances"], "reference": {"yaw": {"waveform": "sine"}}},
+}
+
+
+@pytest.mark.parametrize("kernel", ["python", "numba"])
+@pytest.mark.parametrize("name", IDENTIFIED_OPTIONS)
+def test_the_identified_models_are_lanes_among_the_standard_models(name, kernel):
+    """rotondo2013 and tastemirov2017 (each model's own equations, rotor estimate and feed-forwards:
+    kernels/identified.py) in one batch with the standard model, under every controller kind: each lane
+    equals its serial run bit for bit."""
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
+    scenarios = []
+    for i in range(6):
+        lane = {
+            "plant": {"kind": "analytic", "model": ("standard", "rotondo2013", "tastemirov2017")[i % 3]},
+            "run": {"duration": 3.0},
+            "initial": {"yaw": rng.uniform(-0.1, 0.1), "pitch": rng.uniform(-0.1, 0.1)},
+            "controller": {"kind": ("smpid", "pid")[i // 3]},
+        }
+        scenarios.append(load("trms-rotor-models", [lane, IDENTIFIED_OPTIONS[name]]))
+    assert all(batchable(s) for s in scenarios)
+    batch = run_batch(scenarios, kernel=kernel)
+    assert_each_lane_is_its_serial_run(batch, scenarios)
+    assert all(np.ptp(lane["u_main"]) > 0.1 for lane in batch)  # the motors work
+
+
 def test_a_csv_reference_is_a_lane(tmp_path):
     path = tmp_path / "reference.csv"
     path.write_text("t,yaw,pitch\n0,0.1,0.0\n0.7,0.3,-0.1\n1.9,-0.2,0.05\n")
@@ -193,10 +227,7 @@ def test_a_csv_reference_is_a_lane(tmp_path):
 def test_what_a_batch_cannot_take_is_said_and_refused():
     base = [{"plant": {"kind": "analytic"}}]
     assert batchable(load("paper", base))
-    for change in (
-        {"plant": {"kind": "mujoco"}},
-        {"plant": {"model": "rotondo2013", "actuation": "rotor"}},
-    ):
+    for change in ({"plant": {"kind": "mujoco"}}, {"plant": {"kind": "rigid"}}):
         assert not batchable(load("paper", [*base, change])), change
     for change in (  # the PID, the actuation's extras, the conditions, the waveforms: lanes too
         {"controller": {"kind": "pid"}},
@@ -206,6 +237,7 @@ def test_what_a_batch_cannot_take_is_said_and_refused():
         {"reference": {"pitch": {"steps": [[1.0, 0.2]]}}},
         {"reference": {"yaw": {"waveform": "sine"}}},
         {"disturbance": {"yaw": {"step_value": 0.01}}},
+        {"plant": {"model": "rotondo2013", "actuation": "rotor"}},
     ):
         s = load("paper", [*base, change])
         assert batchable(s), change

@@ -20,20 +20,41 @@ _COMPILED: dict = {}
 def jit(f):
     """``f`` compiled by numba (``njit(cache=True)``: compiled once, cached on disk) where numba is
     installed, else ``f`` itself. The kernels ``f`` calls are compiled with it: ``f`` is compiled as a
-    copy whose globals name their compiled forms, so the module keeps its plain functions for the serial
-    code. numba compiles without fast-math, so every operation rounds as CPython's does and the compiled
-    function equals the plain one bit for bit (tests/test_kernels.py)."""
+    copy whose globals name their compiled forms (a kernel module it reads functions of, as
+    ``rotondo2013.derivatives``, by a copy of the module holding them), so the modules keep their plain
+    functions for the serial code. numba compiles without fast-math, so every operation rounds as CPython's
+    does and the compiled function equals the plain one bit for bit (tests/test_kernels.py)."""
     try:
         from numba import njit
     except ImportError:
         return f
     if f not in _COMPILED:
+        _COMPILED[f] = None  # being compiled: a global of the same name as an attribute it reads is not f's callee
         names = dict(f.__globals__)
         for name in f.__code__.co_names:
             callee = names.get(name)
-            if isinstance(callee, types.FunctionType) and callee.__module__.startswith(__name__ + "."):
+            if _is_kernel(callee) and _COMPILED.get(callee, 0) is not None:
                 names[name] = jit(callee)
+            elif isinstance(callee, types.ModuleType) and callee.__name__.startswith(__name__ + "."):
+                names[name] = _compiled_module(callee)
         clone = types.FunctionType(f.__code__, names, f.__name__, f.__defaults__, f.__closure__)
         clone.__module__, clone.__qualname__, clone.__doc__ = f.__module__, f.__qualname__, f.__doc__
         _COMPILED[f] = njit(cache=True)(clone)
     return _COMPILED[f]
+
+
+def _is_kernel(value) -> bool:
+    return isinstance(value, types.FunctionType) and value.__module__.startswith(__name__ + ".")
+
+
+def _compiled_module(module: types.ModuleType) -> types.ModuleType:
+    """A copy of the kernel module ``module`` whose functions are their compiled forms."""
+    key = ("module", module.__name__)
+    if key not in _COMPILED:
+        copy = types.ModuleType(module.__name__)
+        copy.__dict__.update({k: v for k, v in vars(module).items() if not k.startswith("__")})
+        _COMPILED[key] = copy
+        for k, v in vars(module).items():
+            if _is_kernel(v) and v.__module__ == module.__name__:
+                setattr(copy, k, jit(v))
+    return _COMPILED[key]
