@@ -41,9 +41,9 @@ $(VENV)/.installed-study: pyproject.toml $(LOCK) | $(BIN)/python
 	touch $@ $(VENV)/.installed $(VENV)/.installed-plots
 
 # The campaign study of docs/campaigns.md: the paper's law against two baselines, 3,000 runs each, into results/
-# (robustness as lanes of the compiled batch kernel: the batch extra)
+# (both on the default engine: every run a lane of the compiled batch kernel, the batch extra)
 study: $(VENV)/.installed-study
-	$(BIN)/smpid-mujoco sweep campaigns/robustness.toml --out results/robustness --engine batch
+	$(BIN)/smpid-mujoco sweep campaigns/robustness.toml --out results/robustness
 	$(BIN)/smpid-mujoco sweep campaigns/published_models.toml --out results/published_models
 	mkdir -p results/study
 	for c in robustness published_models; do cp results/$$c/summary.md results/study/$$c.md; \

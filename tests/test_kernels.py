@@ -155,3 +155,28 @@ def test_the_references_compiled_are_the_plain_ones_bit_for_bit():
             args = (code, 0.1, 0.3, 2.0, math.pi, w, 0.99, 0.01, 5e-5, times, values, t, *state)
             assert sample(*args) == k.sample(*args)
     assert k.held(times, values, 1.0) == -0.3 and k.held(times, values, 0.999) == 0.2  # from its time on
+
+
+@pytest.mark.parametrize("name", ["rotondo2013", "tastemirov2017"])
+def test_the_identified_models_compiled_are_the_plain_ones_bit_for_bit(name):
+    """Each model's right-hand side and RK4 step on random states and inputs, and its voltage actuation
+    with every feed-forward on or off: the compiled kernels (array constants, as the lanes pass them)
+    equal the plain ones (tuple constants, as the serial plant passes them). Their maths is held to
+    independent translations of the published implementations in test_trms_models.py."""
+    from smpid_mujoco.kernels import identified
+    from smpid_mujoco.trms import MODELS
+
+    model = MODELS[name]
+    code, K = model.kernel, model.constants(model.params_class())
+    Ka = np.array(K)
+    rng = np.random.default_rng(13)
+    rk4, actuate = jit(identified.rk4), jit(identified.actuate)
+    for _ in range(100):
+        x = tuple(float(v) for v in rng.normal(0, 1, 6))
+        u = tuple(float(v) for v in rng.uniform(-2, 2, 2))
+        q = tuple(float(v) for v in rng.normal(0, 0.01, 2))
+        assert rk4(code, Ka, x, *u, *q, 1e-3) == identified.rk4(code, K, x, *u, *q, 1e-3)
+        flags = (bool(rng.integers(2)), bool(rng.integers(2)), float(rng.choice([0.0, 0.3])))
+        v = tuple(float(w) for w in rng.normal(0, 3, 3))
+        args = (0.02, 0.06, *flags, 1e-3, x, *v)
+        assert actuate(code, Ka, *args) == identified.actuate(code, K, *args)
