@@ -34,15 +34,17 @@ The models start from the run's initial rotor and cross-reaction states. On an
 identified model (rotondo2013, tastemirov2017) the actuation is ModelVoltages:
 the same three additions, each computed from that model's own equations.
 Each call returns (u_tail, u_main, tail_saturated, main_saturated): yaw first, as everywhere.
+The arithmetic is kernels/actuation.py (the standard model) and kernels/identified.py (ModelVoltages),
+written once; the classes here build their constants and carry their state.
 """
 
 from __future__ import annotations
 
 import math
 
+from .kernels import actuation as kernel
 from .kernels import identified
 from .params import TRMSParams
-from .rotor import main_rotor_for_moment, tail_rotor_for_moment
 from .schema import ACTUATIONS, InitialState
 
 
@@ -55,7 +57,7 @@ class CrossReactionModel:
     """The standard model's cross-reaction MR, driven by the main input actually applied (exact for held inputs).
 
     State: the main rotor value tau1 and its Tp-lag L, so that MR = kc*T0/Tp*tau1 + kc*(1 - T0/Tp)*L
-    (the lead-lag kc (T0 s + 1)/(Tp s + 1) split into its direct and lagged parts).
+    (the lead-lag kc (T0 s + 1)/(Tp s + 1) split into its direct and lagged parts: kernels/actuation.py).
     """
 
     def __init__(self, params: TRMSParams, rotor_mode: bool, dt: float, initial: InitialState = InitialState()):
@@ -71,24 +73,17 @@ class CrossReactionModel:
         # the lag state that gives the initial MR (any value when MR has no lagged part)
         self.lag = (initial.cross_reaction - p.kc * p.T0 / p.Tp * self.tau1) / lagged if lagged else self.tau1
 
-    def _mr(self, tau1: float, lag: float) -> float:
-        p = self.p
-        return p.kc * p.T0 / p.Tp * tau1 + p.kc * (1.0 - p.T0 / p.Tp) * lag
-
     @property
     def mr(self) -> float:
         """MR now."""
-        return self._mr(self.tau1, self.lag)
+        p = self.p
+        return kernel.cross_reaction(p.kc, p.T0, p.Tp, self.tau1, self.lag)
 
     def _targets(self, u_main: float) -> tuple[float, float, float]:
-        """(c, rotor deviation, A): tau1 tends to c; in rotor mode tau1 and L are two cascaded lags toward c."""
         p = self.p
-        if not self.rotor_mode:
-            return main_rotor_for_moment(p, u_main), 0.0, 0.0
-        c = p.main_motor_gain * u_main
-        t_m = p.main_motor_lag
-        d = self.tau1 - c
-        return c, d, d * t_m / (t_m - p.Tp) if t_m != p.Tp else 0.0
+        return kernel.cross_targets(
+            self.rotor_mode, p.a1, p.b1, p.main_motor_gain, p.main_motor_lag, p.Tp, self.tau1, u_main
+        )
 
     def mean_over_step(self, u_main: float) -> float:
         """The mean of MR over the coming step with ``u_main`` held.
@@ -97,9 +92,10 @@ class CrossReactionModel:
         rotor: tau1(t) = c + d e^{-t/T}, L(t) = c + A e^{-t/T} + (L0 - c - A) e^{-t/Tp}, A = d T/(T - Tp).
         """
         c, d, a = self._targets(u_main)
+        p = self.p
         tau1 = c + d * self.motor_mean
         lag = c + a * self.motor_mean + (self.lag - c - a) * self.lag_mean
-        return self._mr(tau1, lag)
+        return kernel.cross_reaction(p.kc, p.T0, p.Tp, tau1, lag)
 
     def advance(self, u_main: float) -> None:
         """Propagate over one control period with ``u_main`` held."""
@@ -116,17 +112,15 @@ class MotorModel:
         self.decay = math.exp(-dt / lag)
         self.tau = tau0
 
-    def voltage_for(self, tau_wanted: float, tc: float) -> float:
-        """The voltage that drives the rotor toward ``tau_wanted`` as a lag of time constant tc would."""
-        return (self.tau + self.lag / tc * (tau_wanted - self.tau)) / self.gain
-
     def advance(self, u: float) -> None:
-        target = self.gain * u
-        self.tau = target + (self.tau - target) * self.decay
+        self.tau = kernel.motor_advance(self.tau, self.gain, self.decay, u)
 
 
 class _Actuation:
-    """Shared: nominal inertias and the optional feed-forwards."""
+    """Shared: nominal inertias, the optional feed-forwards, and the kernel's row and state.
+
+    ``row`` (kernels.actuation.ROW) holds the constants, ``state`` the motors' and the cross-reaction
+    model's (main tau, tail tau, tau1, L); ``apply`` is kernels.actuation.actuate on them."""
 
     rotor_mode: bool
 
@@ -140,16 +134,43 @@ class _Actuation:
         cross_reaction: bool = False,
         dt: float = 1e-3,
         initial: InitialState = InitialState(),
+        lag_compensation: float = 0.0,
     ):
         self.params = params
         self.inertia_yaw = inertia_yaw
         self.inertia_pitch = inertia_pitch
         self.gravity = gravity
         self.cross = CrossReactionModel(params, self.rotor_mode, dt, initial) if cross_reaction else None
+        self.tc = lag_compensation if self.rotor_mode else 0.0
+        self.u_max = params.u_max
+        self.main_motor = MotorModel(params.main_motor_gain, params.main_motor_lag, dt, initial.main_rotor)
+        self.tail_motor = MotorModel(params.tail_motor_gain, params.tail_motor_lag, dt, initial.tail_rotor)
+        p, cr, mm, tm = params, self.cross, self.main_motor, self.tail_motor
+        values = dict(
+            rotor=float(self.rotor_mode), iy=inertia_yaw, ip=inertia_pitch, gravity=float(gravity), Mg=p.Mg,
+            a1=p.a1, b1=p.b1, a2=p.a2, b2=p.b2, main_gain=mm.gain, tail_gain=tm.gain, u_max=p.u_max, tc=self.tc,
+            main_lag=mm.lag, main_decay=mm.decay, tail_lag=tm.lag, tail_decay=tm.decay, cross=float(cr is not None),
+            kc=p.kc, T0=p.T0, Tp=p.Tp,
+        )  # fmt: skip
+        if cr is not None:
+            values.update(cr_motor_decay=cr.motor_decay, cr_lag_decay=cr.lag_decay, cr_motor_mean=cr.motor_mean,
+                          cr_lag_mean=cr.lag_mean)  # fmt: skip
+        self.row = tuple(float(values.get(name, 0.0)) for name in kernel.ROW)
+        # (main motor's tau, tail motor's tau, cross-reaction tau1, its lag L): what the kernel carries
+        self.state = (mm.tau, tm.tau, cr.tau1 if cr else 0.0, cr.lag if cr else 0.0)
+        self.plain = not (self.rotor_mode or gravity or cr is not None)  # the paper's case: u = I v
 
     def pitch_moment(self, v_pitch: float, pitch: float) -> float:
         m = self.inertia_pitch * v_pitch
         return m + self.params.Mg * math.sin(pitch) if self.gravity else m
+
+    def apply(self, v_yaw: float, v_pitch: float, pitch: float = 0.0) -> tuple[float, float, bool, bool]:
+        """kernels.actuation.actuate: (u_tail, u_main, tail saturated, main saturated), the state advanced."""
+        if self.plain:  # the paper's case, the hot path: moments = nominal inertia x output
+            return self.inertia_yaw * v_yaw, self.inertia_pitch * v_pitch, False, False
+        u_tail, u_main, tail_sat, main_sat, *state = kernel.actuate(self.row, v_yaw, v_pitch, pitch, *self.state)
+        self.state = tuple(state)
+        return u_tail, u_main, tail_sat, main_sat
 
 
 class TorqueActuation(_Actuation):
@@ -158,68 +179,12 @@ class TorqueActuation(_Actuation):
     name = "torque"
     rotor_mode = False
 
-    def apply(self, v_yaw: float, v_pitch: float, pitch: float = 0.0) -> tuple[float, float, bool, bool]:
-        if not self.gravity and self.cross is None:  # the paper's case: the hot path, kept short
-            return self.inertia_yaw * v_yaw, self.inertia_pitch * v_pitch, False, False
-        m_pitch = self.pitch_moment(v_pitch, pitch)
-        m_yaw = self.inertia_yaw * v_yaw
-        if self.cross is not None:
-            m_yaw += self.cross.mean_over_step(m_pitch)
-            self.cross.advance(m_pitch)
-        return m_yaw, m_pitch, False, False
-
 
 class RotorActuation(_Actuation):
-    """Motor voltages from the inverse moment curves and static motor gains, clipped."""
+    """Motor voltages from the inverse moment curves and static motor gains (or motor-lag compensation), clipped."""
 
     name = "rotor"
     rotor_mode = True
-
-    def __init__(
-        self,
-        params: TRMSParams,
-        inertia_yaw: float,
-        inertia_pitch: float,
-        *,
-        gravity: bool = False,
-        cross_reaction: bool = False,
-        dt: float = 1e-3,
-        lag_compensation: float = 0.0,
-        initial: InitialState = InitialState(),
-    ):
-        super().__init__(
-            params,
-            inertia_yaw,
-            inertia_pitch,
-            gravity=gravity,
-            cross_reaction=cross_reaction,
-            dt=dt,
-            initial=initial,
-        )
-        self.u_max = params.u_max
-        self.tc = lag_compensation
-        self.main_motor = MotorModel(params.main_motor_gain, params.main_motor_lag, dt, initial.main_rotor)
-        self.tail_motor = MotorModel(params.tail_motor_gain, params.tail_motor_lag, dt, initial.tail_rotor)
-
-    def _voltage(self, motor: MotorModel, tau_wanted: float) -> tuple[float, bool]:
-        u = motor.voltage_for(tau_wanted, self.tc) if self.tc > 0.0 else tau_wanted / motor.gain
-        lim = self.u_max
-        if -lim <= u <= lim:
-            return u, False
-        return (lim if u > 0.0 else -lim), True
-
-    def apply(self, v_yaw: float, v_pitch: float, pitch: float = 0.0) -> tuple[float, float, bool, bool]:
-        p = self.params
-        # pitch first: the cross-reaction feed-forward needs the main voltage of this step
-        u_main, main_sat = self._voltage(self.main_motor, main_rotor_for_moment(p, self.pitch_moment(v_pitch, pitch)))
-        m_yaw = self.inertia_yaw * v_yaw
-        if self.cross is not None:
-            m_yaw += self.cross.mean_over_step(u_main)
-            self.cross.advance(u_main)
-        u_tail, tail_sat = self._voltage(self.tail_motor, tail_rotor_for_moment(p, m_yaw))
-        self.main_motor.advance(u_main)
-        self.tail_motor.advance(u_tail)
-        return u_tail, u_main, tail_sat, main_sat
 
 
 def make_actuation(

@@ -40,7 +40,6 @@ from .actuation import ModelVoltages
 from .batch_kernel import (
     COMPILED,
     COND,
-    EXT,
     INDICES,
     LANE,
     REF,
@@ -51,6 +50,7 @@ from .batch_kernel import (
 )
 from .controller import SlidingModePID
 from .kernels import standard
+from .kernels.actuation import ROW as ACTUATION_ROW
 from .kernels.law import LAW
 from .loop import ClosedLoop, _failure, _left_bounds, _not_finite, make_plant, simulate
 from .plants.base import substeps
@@ -71,13 +71,6 @@ def batchable(scenario: Scenario, kernel: str = "auto") -> bool:
     _kernel(kernel)
     p, c = scenario.plant, scenario.controller
     return p.kind == "analytic" and c.kind in (*_LAW_KINDS, "pid")
-
-
-def _extended(scenario: Scenario) -> bool:
-    """Whether a lane needs the compiled kernel's extras (batch_kernel.EXT)."""
-    c = scenario.controller
-    lag = scenario.plant.actuation == "rotor" and c.motor_lag_compensation > 0.0
-    return c.gravity_feedforward or c.cross_reaction_feedforward or lag
 
 
 def _references(scenarios: list[Scenario], plants, dt: float) -> tuple:
@@ -101,28 +94,16 @@ def _references(scenarios: list[Scenario], plants, dt: float) -> tuple:
     return refs, ref_table, times, values, held_n, bool((ref_table[:, :, 0] >= 0.0).any())
 
 
-def _extras(policy) -> list[float]:
-    """A lane's row of batch_kernel.EXT, read from its own actuation object (its constants as it computed
-    them: the kernel repeats only its per-step arithmetic)."""
-    a = policy.actuation
-    if isinstance(a, ModelVoltages):  # an identified model's actuation: kernels.identified, not these
-        return [0.0] * len(EXT)
-    rotor = getattr(a, "rotor_mode", False)
-    main, tail = (a.main_motor, a.tail_motor) if rotor else (None, None)
-    cr = a.cross
-    values = dict(
-        gravity=float(a.gravity), Mg=a.params.Mg, tc=a.tc if rotor else 0.0,
-        main_lag=main.lag if main else 1.0, main_decay=main.decay if main else 0.0, main_tau0=main.tau if main else 0.0,
-        tail_lag=tail.lag if tail else 1.0, tail_decay=tail.decay if tail else 0.0, tail_tau0=tail.tau if tail else 0.0,
-        cross=float(cr is not None),
-    )  # fmt: skip
-    if cr is not None:
-        values.update(
-            cr_gain=cr.p.main_motor_gain, cr_lag_main=cr.p.main_motor_lag, cr_motor_decay=cr.motor_decay,
-            cr_lag_decay=cr.lag_decay, cr_motor_mean=cr.motor_mean, cr_lag_mean=cr.lag_mean, cr_kc=cr.p.kc,
-            cr_T0=cr.p.T0, cr_Tp=cr.p.Tp, cr_tau0=cr.tau1, cr_lag0=cr.lag,
-        )  # fmt: skip
-    return [float(values.get(name, 0.0)) for name in EXT]
+def _actuation_tables(policies) -> tuple[np.ndarray, np.ndarray]:
+    """Each lane's actuation row (kernels.actuation.ROW) and state, from its own actuation object (an
+    identified model's lane has zeros here: kernels.identified is its actuation)."""
+    rows, states = [], []
+    for p in policies:
+        a = p.actuation
+        standard_model = not isinstance(a, ModelVoltages)
+        rows.append(a.row if standard_model else (0.0,) * len(ACTUATION_ROW))
+        states.append(a.state if standard_model else (0.0,) * 4)
+    return np.array(rows, dtype=float), np.array(states, dtype=float)
 
 
 def _conditions(scenarios: list[Scenario], plants) -> tuple:
@@ -224,10 +205,8 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
     k = substeps(dt, h)
-    ext = [_extras(p) for p in policies]
-    extended = any(_extended(s) for s in scenarios)
     run = lanes if compiled else python_lanes
-    return _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k, ext, extended)
+    return _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k)
 
 
 def _identified(policies, plants, standard_model) -> tuple:
@@ -248,7 +227,7 @@ def _identified(policies, plants, standard_model) -> tuple:
     return model, Km, xm0, mact
 
 
-def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k, ext, extended):
+def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k):
     """run_batch through batch_kernel's loop ``run`` (compiled or not): the lanes as trajectories."""
     n_steps, dt, h, actuation, friction, vs = first
     rotor = actuation == "rotor"
@@ -256,13 +235,6 @@ def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max
     P = np.column_stack([par[name] for name in _PARAMS])
     law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
     standard_model = [not isinstance(p.actuation, ModelVoltages) for p in policies]
-    gains = [
-        (p.actuation.main_motor.gain, p.actuation.tail_motor.gain, p.actuation.u_max)
-        if rotor and std
-        else (1.0, 1.0, 0.0)
-        for p, std in zip(policies, standard_model)
-    ]
-    act = np.array([(p.actuation.inertia_yaw, p.actuation.inertia_pitch, *g) for p, g in zip(policies, gains)])
     x0 = np.array([plant.state if std else (0.0,) * 7 for plant, std in zip(plants, standard_model)], dtype=float)
     model, Km, xm0, mact = _identified(policies, plants, standard_model)
     ref, ref_table, times, values, held_n, referenced = references
@@ -273,10 +245,10 @@ def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max
     status = np.empty(n, dtype=np.int64)
     at = np.zeros((n, 4))
     friction_code = standard.FRICTION_CODES[friction]
-    E = np.array(ext, dtype=float).reshape(n, len(EXT))
+    act, act_state = _actuation_tables(policies)
     cond, noise, dist, line, conditioned = _conditions(scenarios, plants)
-    run(n_steps, dt, h, k, rotor, friction_code, vs, P, law, act, x0, ref, bounds, rec, last, rows, status, at,
-        E, extended, cond, noise, dist, line, conditioned, ref_table, times, values, held_n, referenced,
+    run(n_steps, dt, h, k, rotor, friction_code, vs, P, law, x0, ref, bounds, rec, last, rows, status, at,
+        act, act_state, cond, noise, dist, line, conditioned, ref_table, times, values, held_n, referenced,
         model, Km, xm0, mact)  # fmt: skip
     return _lane_trajectories(scenarios, dt, rec, last, rows, status, at)
 
@@ -425,11 +397,9 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
         lane["tail_gain"] = [p.actuation.tail_motor.gain for p in policies]
         lane["u_max"] = [p.actuation.u_max for p in policies]
     K = np.column_stack([np.broadcast_to(np.asarray(lane.get(name, 0.0), dtype=float), n) for name in LANE])
-    E = np.array([_extras(p) for p in policies], dtype=float).reshape(n, len(EXT))
-    extended = any(_extended(s) for s in scenarios)
+    E, act_state = _actuation_tables(policies)
     # the states the kernel carries: both motors' models, the cross-reaction model's (tau1, lag), the prefilters'
-    xs = np.column_stack([E[:, EXT.index(c)] for c in ("main_tau0", "tail_tau0", "cr_tau0", "cr_lag0")]
-                         + [ref_table[0, :, -1]] * 3 + [ref_table[1, :, -1]] * 3)  # fmt: skip
+    xs = np.column_stack([act_state] + [ref_table[0, :, -1]] * 3 + [ref_table[1, :, -1]] * 3)  # fmt: skip
     law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
     ix = np.array([getattr(p0, f"_{name}") for name in INDICES], dtype=np.int64)
     rec = np.empty((n, 8, n_steps))
@@ -443,7 +413,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     for step in range(n_steps + 1):
         controls(
             step, 0.5 * dt, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc,
-            rec, last, rows, status, at, E, xs, extended, ref_table, times, values, held_n, referenced, dt,
+            rec, last, rows, status, at, E, xs, ref_table, times, values, held_n, referenced, dt,
         )  # fmt: skip
         if step == n_steps or not alive.any():
             break

@@ -1,10 +1,10 @@
 """The batch engine's compiled kernel: the lanes of smpid_mujoco.batch one after another in numba.
 
-The serial loop per lane: the law (kernels/law.py), the actuation (actuation.TorqueActuation/
-RotorActuation.apply: its per-step arithmetic repeated here, not yet a kernel), the references
-(kernels/reference.py), the conditions (kernels/conditions.py), the standard model's RK4 substeps
-(kernels/standard.py) — with scalars, compiled by
-numba (the ``batch`` extra) where it is installed. Lane-major: each lane runs its whole loop before the
+The serial loop per lane, calling the serial code's own kernels: the law (kernels/law.py), the actuation
+(kernels/actuation.py; an identified model's: kernels/identified.py), the references
+(kernels/reference.py), the conditions (kernels/conditions.py), the models' right-hand sides
+(kernels/standard.py, kernels/identified.py) — with scalars, compiled by numba (the ``batch`` extra)
+where it is installed. Lane-major: each lane runs its whole loop before the
 next, so no lane waits on another. numba compiles without fast-math, so every operation rounds as
 CPython's does, and math.sin/cos/tanh call the same C library: tests/test_batch.py holds it to the serial
 runs. Without numba, ``lanes`` and ``mujoco_controls`` are the same functions, uncompiled.
@@ -17,6 +17,7 @@ import math
 # the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
 # the serial controller's, compiled below
 from .kernels import jit
+from .kernels.actuation import actuate as _actuate
 from .kernels.conditions import axis_moment as _axis_moment
 from .kernels.conditions import delayed as _delayed
 from .kernels.conditions import encoder as _encoder
@@ -38,13 +39,6 @@ try:
 except ImportError:  # the same functions run as plain Python
     njit = None
 
-# a lane's feed-forwards, motor-lag compensation and prefiltered set-points (batch._extras makes the table
-# from the lane's own actuation and reference objects; a flag or w of 0 turns each off)
-EXT = (
-    "gravity", "Mg", "tc", "main_lag", "main_decay", "main_tau0", "tail_lag", "tail_decay", "tail_tau0",
-    "cross", "cr_gain", "cr_lag_main", "cr_motor_decay", "cr_lag_decay", "cr_motor_mean", "cr_lag_mean",
-    "cr_kc", "cr_T0", "cr_Tp", "cr_tau0", "cr_lag0",
-)  # fmt: skip
 # a lane's reference on one axis (AxisReference.kernel_row): kernels.reference.sample's constants (code -1: a
 # set-point held from t = 0, read from the refs table) and the prefilter's initial output; its held values
 # (set-points, csv) in the times/values tables
@@ -62,60 +56,6 @@ COND = (
 )  # fmt: skip
 
 
-def _cross_targets(e, rotor, u_main, a1, b1, tau1):
-    """CrossReactionModel._targets: (c, d, A)."""
-    if not rotor:
-        return _inverse(u_main, a1, b1), 0.0, 0.0
-    c = e[10] * u_main
-    t_m = e[11]
-    d = tau1 - c
-    return c, d, (d * t_m / (t_m - e[18]) if t_m != e[18] else 0.0)
-
-
-def _cross_mr(e, tau1, lag):
-    """CrossReactionModel._mr."""
-    kc, T0, Tp = e[16], e[17], e[18]
-    return kc * T0 / Tp * tau1 + kc * (1.0 - T0 / Tp) * lag
-
-
-def _motor_voltage(tau, lag, tc, tau_wanted, gain, u_max):
-    """RotorActuation._voltage (MotorModel.voltage_for with lag compensation tc > 0): (u, saturated)."""
-    u = (tau + lag / tc * (tau_wanted - tau)) / gain if tc > 0.0 else tau_wanted / gain
-    if -u_max <= u <= u_max:
-        return u, False
-    return (u_max if u > 0.0 else -u_max), True
-
-
-def _actuate(e, rotor, v_yaw, v_pitch, pitch, iy, ip, a1, b1, a2, b2, main_gain, tail_gain, u_max, mt, tt, ct, cl):
-    """TorqueActuation/RotorActuation.apply with the feed-forwards and lag compensation, for one lane:
-    (u_tail, u_main, tail saturated, main saturated) and the motors' and cross-reaction model's states."""
-    m_pitch = ip * v_pitch
-    if e[0] != 0.0:
-        m_pitch = m_pitch + e[1] * math.sin(pitch)
-    m_yaw = iy * v_yaw
-    if not rotor:
-        if e[9] != 0.0:
-            c, d, a = _cross_targets(e, rotor, m_pitch, a1, b1, ct)
-            m_yaw += _cross_mr(e, c + d * e[14], c + a * e[14] + (cl - c - a) * e[15])
-            cl = c + a * e[12] + (cl - c - a) * e[13]
-            ct = c + d * e[12]
-        return m_yaw, m_pitch, False, False, mt, tt, ct, cl
-    tau_main = _inverse(m_pitch, a1, b1)
-    um, sat_main = _motor_voltage(mt, e[3], e[2], tau_main, main_gain, u_max)
-    if e[9] != 0.0:
-        c, d, a = _cross_targets(e, rotor, um, a1, b1, ct)
-        m_yaw += _cross_mr(e, c + d * e[14], c + a * e[14] + (cl - c - a) * e[15])
-        cl = c + a * e[12] + (cl - c - a) * e[13]
-        ct = c + d * e[12]
-    tau_tail = _inverse(m_yaw, a2, b2)
-    ut, sat_tail = _motor_voltage(tt, e[6], e[2], tau_tail, tail_gain, u_max)
-    target = main_gain * um
-    mt = target + (mt - target) * e[4]
-    target = tail_gain * ut
-    tt = target + (tt - target) * e[7]
-    return ut, um, sat_tail, sat_main, mt, tt, ct, cl
-
-
 def _constants(a):
     """A lane's row of the law's table as a tuple: constants numba keeps in registers, where an array
     row would be read again after every store into the recording (it cannot rule out that they alias)."""
@@ -126,11 +66,11 @@ def _constants(a):
     )  # fmt: skip
 
 
-def _extras(a):
-    """A lane's row of the EXT table as a tuple (as _constants)."""
-    return (  # one per EXT column
-        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-        a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20],
+def _row(a):
+    """A lane's row of the actuation table (kernels.actuation.ROW) as a tuple (as _constants)."""
+    return (  # one per ROW column
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
+        a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21], a[22], a[23], a[24],
     )  # fmt: skip
 
 
@@ -140,21 +80,13 @@ def _reference(R, times, values, n, t, x1, x2, x3):
     return _sample(int(R[0]), R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8], times[:n], values[: n + 1], t, x1, x2, x3)
 
 
-def _voltage(m, a, b, gain, u_max):
-    """RotorActuation: the inverse moment curve over the motor gain, clipped: (u, saturated)."""
-    u = _inverse(m, a, b) / gain
-    if -u_max <= u <= u_max:
-        return u, False
-    return (u_max if u > 0.0 else -u_max), True
-
-
-def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs, bounds, rec, last, rows, status, at,
-           ext, extended, cond, noise, dist, line, conditioned, ref_table, times, values, held_n,
+def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, bounds, rec, last, rows, status, at,
+           act, act_state, cond, noise, dist, line, conditioned, ref_table, times, values, held_n,
            referenced, model, Km, xm0, mact):  # fmt: skip
     """Every lane's loop. P: (lane, 21) parameters in batch._PARAMS order; law: (axis, lane, LAW);
-    act: (lane, 5) = inertia_yaw, inertia_pitch, main gain, tail gain, u_max; x0: (lane, 7) the state
-    [psi, psi', phi, phi', tau1, tau2, MR]; refs: (axis, lane, 3); bounds: (lane, 2) = max angle, rate.
-    ext: (lane, EXT), used where ``extended``. Out: rec (lane, 8, step) = yaw, pitch, u_tail, u_main,
+    x0: (lane, 7) the state [psi, psi', phi, phi', tau1, tau2, MR]; refs: (axis, lane, 3); bounds: (lane, 2)
+    = max angle, rate; act: (lane, kernels.actuation.ROW) each lane's actuation row and act_state (lane, 4)
+    its initial state (_Actuation.row, .state). Out: rec (lane, 8, step) = yaw, pitch, u_tail, u_main,
     sat_tail, sat_main, yaw_ref, pitch_ref; last (lane, 6) the gains of
     the last kept row (kp, kd, ki yaw, then pitch); rows (lane) kept; status (lane) 0 ended, 1 left its
     bounds, 2 plant failed, 3 the law's output not finite; at (lane, 4) the state where it left them (3:
@@ -177,15 +109,14 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
         cy, cp = _constants(law[0, i]), _constants(law[1, i])
         a1, b1, a2, b2 = p[2], p[3], p[4], p[5]
         kc, T0, Tp = p[18], p[19], p[20]
-        iy, ip, main_gain, tail_gain, u_max = act[i, 0], act[i, 1], act[i, 2], act[i, 3], act[i, 4]
         psi, dpsi, phi, dphi, tau1, tau2, mr = x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5], x0[i, 6]
         max_angle, max_rate = bounds[i, 0], bounds[i, 1]
         ykp, ykd, yki, yE, yri, ylm = cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM]
         pkp, pkd, pki, pE, pri, plm = cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM]
         ry, ry_d, ry_dd = refs[0, i, 0], refs[0, i, 1], refs[0, i, 2]
         rp, rp_d, rp_dd = refs[1, i, 0], refs[1, i, 1], refs[1, i, 2]
-        e = _extras(ext[i])
-        mt, tt, ct, cl = e[5], e[8], e[19], e[20]  # the motors' and the cross-reaction model's states
+        R = _row(act[i])
+        mt, tt, ct, cl = act_state[i, 0], act_state[i, 1], act_state[i, 2], act_state[i, 3]
         Ry, Rp = ref_table[0, i], ref_table[1, i]
         yx1 = yx2 = yx3 = Ry[9]
         px1 = px2 = px3 = Rp[9]
@@ -271,17 +202,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, act, x0, refs,
                 ut, um, sat_tail, sat_main, est = _model_actuate(
                     code, Kl, m_iy, m_ip, m_gravity != 0.0, m_cross != 0.0, m_lag, dt, est, v_yaw, v_pitch, seen_pitch
                 )
-            elif extended:
-                ut, um, sat_tail, sat_main, mt, tt, ct, cl = _actuate(
-                    e, rotor, v_yaw, v_pitch, seen_pitch, iy, ip, a1, b1, a2, b2, main_gain, tail_gain, u_max,
-                    mt, tt, ct, cl,
-                )  # fmt: skip
-            elif rotor:  # pitch first, as RotorActuation.apply
-                um, sat_main = _voltage(ip * v_pitch, a1, b1, main_gain, u_max)
-                ut, sat_tail = _voltage(iy * v_yaw, a2, b2, tail_gain, u_max)
-            else:
-                ut, um = iy * v_yaw, ip * v_pitch
-                sat_tail = sat_main = False
+            else:  # TorqueActuation / RotorActuation.apply
+                ut, um, sat_tail, sat_main, mt, tt, ct, cl = _actuate(R, v_yaw, v_pitch, seen_pitch, mt, tt, ct, cl)
             if conditioned and k[10] > 0.0:  # the command of d steps ago (conditions.Delay)
                 ut, um, head = _delayed(delay_line, head, ut, um)
             if conditioned and k[19] != 0.0:  # the disturbances (conditions.Disturbance)
@@ -360,15 +282,15 @@ INDICES = ("qyaw", "qpitch", "vyaw", "vpitch", "a_main", "a_tail", "u_lead", "u_
 
 def _mujoco_controls(
     step, half, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc, rec, last, rows, status, at,
-    ext, xs, extended, ref_table, times, values, held_n, referenced, dt,
+    ext, xs, ref_table, times, values, held_n, referenced, dt,
 ):  # fmt: skip
     """One control step of every live MuJoCo lane, everything before ``Batch.step``: the loop's bound
     check, the law on both axes and the actuation (ClosedLoop), the row and the gains it used, the law's
     update, then MujocoPlant.step's inputs (rotor values or voltages and the thrusts in ``ctrl``, the
     gyroscopic moment at mid-step in ``qfrc_applied``). ``law``: (axis, lane, LAW), its state columns
     updated in place; K: (lane, LANE); ix: INDICES; rec, last, rows, status, at as in _lanes; ext: (lane,
-    EXT) and xs: (lane, 10) the motors', the cross-reaction model's and the prefilters' states (updated in
-    place), used where ``extended``; the references as in _lanes."""
+    kernels.actuation.ROW) the actuation rows and xs: (lane, 10) the motors', the cross-reaction model's and
+    the prefilters' states (updated in place); the references as in _lanes."""
     qy, qp, vy, vp, a_main, a_tail = ix[0], ix[1], ix[2], ix[3], ix[4], ix[5]
     u_lead, u_lag, u_mth, u_tth, u_mm, u_tm = ix[6], ix[7], ix[8], ix[9], ix[10], ix[11]
     n_steps = rec.shape[2]
@@ -392,7 +314,6 @@ def _mujoco_controls(
         cy, cp = law[0, i], law[1, i]
         ry, ry_d, ry_dd = k[20], k[21], k[22]
         rp, rp_d, rp_dd = k[23], k[24], k[25]
-        e = ext[i]
         x = xs[i]
         Ry, Rp = ref_table[0, i], ref_table[1, i]
         if referenced and Ry[0] >= 0.0:
@@ -418,16 +339,10 @@ def _mujoco_controls(
         cy[LM] = ylm
         cp[LM] = plm
         a1, b1, a2, b2 = k[5], k[6], k[7], k[8]
-        if extended:
-            ut, um, sat_tail, sat_main, x[0], x[1], x[2], x[3] = _actuate(
-                e, rotor, v_yaw, v_pitch, pitch, k[0], k[1], a1, b1, a2, b2, k[2], k[3], k[4], x[0], x[1], x[2], x[3]
-            )
-        elif rotor:  # pitch first, as RotorActuation.apply
-            um, sat_main = _voltage(k[1] * v_pitch, a1, b1, k[2], k[4])
-            ut, sat_tail = _voltage(k[0] * v_yaw, a2, b2, k[3], k[4])
-        else:
-            ut, um = k[0] * v_yaw, k[1] * v_pitch
-            sat_tail = sat_main = False
+        # TorqueActuation / RotorActuation.apply
+        ut, um, sat_tail, sat_main, x[0], x[1], x[2], x[3] = _actuate(
+            _row(ext[i]), v_yaw, v_pitch, pitch, x[0], x[1], x[2], x[3]
+        )
         r = rec[i]
         r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
         r[4, step] = 1.0 if sat_tail else 0.0
@@ -470,17 +385,14 @@ if COMPILED:
     _mean_moment = njit(cache=True)(_mean_moment)
     _inverse, _moment = njit(cache=True)(_inverse), njit(cache=True)(_moment)  # first: the functions below call them
     _derivatives = jit(_derivatives)  # kernels/standard.py's, its own callees compiled with it
-    _constants, _extras, _output, _update, _voltage = (
-        njit(cache=True)(f) for f in (_constants, _extras, _output, _update, _voltage)
-    )
+    _constants, _row, _output, _update = (njit(cache=True)(f) for f in (_constants, _row, _output, _update))
     _encoder, _estimate_rate, _delayed, _axis_moment = (
         jit(f) for f in (_encoder, _estimate_rate, _delayed, _axis_moment)
     )
     _sample = jit(_sample)
     _model_actuate, _index, _measured, _model_rk4 = (jit(f) for f in (_model_actuate, _index, _measured, _model_rk4))
-    _reference, _cross_targets, _cross_mr, _motor_voltage, _actuate = (
-        njit(cache=True)(f) for f in (_reference, _cross_targets, _cross_mr, _motor_voltage, _actuate)
-    )
+    _actuate = jit(_actuate)
+    _reference = njit(cache=True)(_reference)
     lanes = njit(cache=True)(_lanes)
     mujoco_controls = njit(cache=True)(_mujoco_controls)
 else:

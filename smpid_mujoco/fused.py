@@ -1,21 +1,19 @@
-"""The paper's case as one tight loop: controllers, actuation and the MuJoCo step with their state in locals.
+"""The MuJoCo closed loop as one tight loop: controllers, actuation and the MuJoCo step with their state in locals.
 
 The readable loop (``loop._loop``) calls, per control step, each axis's controller (``output`` then
 ``update``), the actuation and the plant's ``step``: method calls and attribute look-ups that cost as much
-as a third of ``mj_step`` itself. For the cases most runs are — the MuJoCo plant with sign or no Coulomb
-friction, in ``torque`` actuation, or in ``rotor`` actuation without motor-lag compensation, with no
-feed-forward, the sliding-mode law (or its variants ``fixed-gains``, ``smc``, ``boundary-layer``) on both
-axes, no real-machine conditions — :func:`fused_loop` returns a loop that does the same arithmetic in the
-same order with everything in local variables.
+as a third of ``mj_step`` itself. For the cases most runs are — the MuJoCo plant of the standard model with
+sign or no Coulomb friction, in ``torque`` or ``rotor`` actuation with or without the feed-forwards and
+motor-lag compensation, the sliding-mode law (or its variants ``fixed-gains``, ``smc``,
+``boundary-layer``) on both axes, no real-machine conditions — :func:`fused_loop` returns a loop that does
+the same arithmetic in the same order with everything in local variables.
 
-It is a second copy of :meth:`SlidingModePID.output <smpid_mujoco.controller.SlidingModePID.output>` and
-``update``, of those cases of :class:`~smpid_mujoco.actuation.TorqueActuation` and
-:class:`~smpid_mujoco.actuation.RotorActuation` and of :meth:`MujocoPlant.step
-<smpid_mujoco.plants.mujoco_plant.MujocoPlant.step>` and ``internal`` (the curves, their inverses and the
-mean thrust of a step are the shared functions): tests/test_fused.py pins it to the readable loop bit for
-bit on every option of the law, and ``simulate(..., fuse=False)`` runs the readable one. When it ends, the
-controllers and the plant hold the state the readable loop would have left (the rotor actuation's motor
-models, which only motor-lag compensation reads, are not advanced).
+It calls the kernels the readable loop's objects call — the law (kernels/law.py), the actuation
+(kernels/actuation.py; the paper's case u = I v inline, as ``_Actuation.apply`` has it), the rotor
+curves — and repeats :meth:`MujocoPlant.step <smpid_mujoco.plants.mujoco_plant.MujocoPlant.step>` and
+``internal`` (the mean thrust of a step is the plant's own function): tests/test_fused.py pins it to the
+readable loop bit for bit on every option, and ``simulate(..., fuse=False)`` runs the readable one. When it
+ends, the controllers, the actuation and the plant hold the state the readable loop would have left.
 """
 
 from __future__ import annotations
@@ -27,11 +25,11 @@ import mujoco
 from .actuation import RotorActuation, TorqueActuation
 from .controller import SlidingModePID
 from .kernels import law
+from .kernels.actuation import actuate
 from .kernels.rotor import inverse_moment_curve
 from .plants import mujoco_plant
 from .plants.base import PlantFailure
 from .plants.mujoco_plant import MujocoPlant, _mean_moment
-from .rotor import main_rotor_for_moment, tail_rotor_for_moment
 
 
 def fused_loop(plant, policy):
@@ -40,7 +38,7 @@ def fused_loop(plant, policy):
         return None
     act = getattr(policy, "actuation", None)
     kind = {"torque": TorqueActuation, "rotor": RotorActuation}[plant.actuation]
-    if type(act) is not kind or act.gravity or act.cross is not None or getattr(act, "tc", 0.0) > 0.0:
+    if type(act) is not kind:
         return None
     if type(policy.yaw) is not SlidingModePID or type(policy.pitch) is not SlidingModePID:
         return None
@@ -62,9 +60,9 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     actuation = policy.actuation
     iy, ip = actuation.inertia_yaw, actuation.inertia_pitch
     rotor = p._rotor_mode
-    params = p.params
-    if rotor:  # RotorActuation without lag compensation: u = tau / motor gain, clipped
-        main_gain, tail_gain, u_max = actuation.main_motor.gain, actuation.tail_motor.gain, actuation.u_max
+    # the actuation (kernels.actuation.actuate on its row and state; the paper's case u = I v inline)
+    plain, act_row, act_state = actuation.plain, actuation.row, actuation.state
+    if rotor:
         a_main, a_tail, a_lead = p._a_main, p._a_tail, p._a_lead
         g1, g2 = p._g1, p._g2
         u_main_motor, u_tail_motor = p._u_main_motor, p._u_tail_motor
@@ -129,15 +127,14 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
             diverged = _not_finite(t, n, v_yaw, v_pitch)
             p._seen = (q, v)
             break
-        if rotor:  # RotorActuation.apply: pitch first, then yaw
-            u_main = main_rotor_for_moment(params, ip * v_pitch) / main_gain
-            sat_main = not (-u_max <= u_main <= u_max)
-            if sat_main:
-                u_main = u_max if u_main > 0.0 else -u_max
-            u_tail = tail_rotor_for_moment(params, iy * v_yaw) / tail_gain
-            sat_tail = not (-u_max <= u_tail <= u_max)
-            if sat_tail:
-                u_tail = u_max if u_tail > 0.0 else -u_max
+        if plain:  # TorqueActuation.apply, the paper's case
+            u_tail, u_main, sat_tail, sat_main = iy * v_yaw, ip * v_pitch, False, False
+        else:
+            u_tail, u_main, sat_tail, sat_main, m_tau, t_tau, c_tau, c_lag = actuate(
+                act_row, v_yaw, v_pitch, pitch, *act_state
+            )
+            act_state = (m_tau, t_tau, c_tau, c_lag)
+        if rotor:
             a = act.tolist()  # MujocoPlant.internal, rotor actuation
             in_main, in_tail = g1 * a[a_main], g2 * a[a_tail]
             mr = -(g_lead * a[a_lead] + g_lag * a[a_lag])
@@ -148,7 +145,6 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
             )  # fmt: skip
             y_sat, p_sat = sat_tail, sat_main  # conditional integration, in the law's update
         else:
-            u_tail, u_main = iy * v_yaw, ip * v_pitch  # TorqueActuation.apply, the paper's case
             # the row as the readable loop packs it (the gains and E used in the step, MujocoPlant.internal
             # before it), kept only once the step has succeeded
             mr = -(g_lead * tau1 + g_lag * act[a_lag])
@@ -198,6 +194,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     cy.e1, cy.e2, cy.s, cy.xd1 = y_e1, y_e2, y_s, y_xd1
     cp.e1, cp.e2, cp.s, cp.xd1 = p_e1, p_e2, p_s, p_xd1
     p._tau1, p._tau2, p._yaw_acc = tau1, tau2, yaw_acc
+    actuation.state = act_state
     if diverged is not None and diverged["reason"].startswith("the plant failed"):
         p._seen = None
     return diverged

@@ -1,7 +1,7 @@
 """The fused loop (smpid_mujoco/fused.py) is the readable loop, bit for bit, on every option of the law.
 
-It copies SlidingModePID's output and update, the paper's torque actuation and MujocoPlant's torque step
-into one loop; each case here runs a scenario both ways (simulate(..., fuse=False) is the readable loop)
+It calls the law's and the actuation's kernels and repeats MujocoPlant's step in one loop; each case here
+runs a scenario both ways (simulate(..., fuse=False) is the readable loop)
 and compares every array, the divergence record and the state the objects are left in.
 """
 
@@ -89,7 +89,19 @@ def test_a_diverging_run_ends_at_the_same_step_with_the_same_record(sets):
     _same(a, b)
 
 
-@pytest.mark.parametrize("actuation", ACTUATIONS, ids=["torque", "rotor"])
+FEEDFORWARDS = [
+    ["controller.gravity_feedforward=true", "controller.cross_reaction_feedforward=true"],
+    ['plant.actuation="rotor"', "controller.gravity_feedforward=true", "controller.cross_reaction_feedforward=true",
+     "controller.motor_lag_compensation=0.3", "initial.main_rotor=0.1", "initial.cross_reaction=0.01"],
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("sets", FEEDFORWARDS, ids=["torque", "rotor"])
+def test_the_feedforwards_and_lag_compensation_give_the_same_arrays(sets):
+    _same(*_both(*sets))
+
+
+@pytest.mark.parametrize("actuation", ACTUATIONS + FEEDFORWARDS, ids=["torque", "rotor", "torque-ff", "rotor-ff"])
 def test_the_objects_are_left_in_the_same_state(actuation):
     sc = scenario("paper", "run.duration=0.5", *actuation)
     states = []
@@ -136,9 +148,9 @@ def test_the_fused_loop_runs_only_where_it_is_a_copy_of_the_readable_one():
 
     assert fused_for()
     assert fused_for('plant.actuation="rotor"')
+    assert fused_for('plant.actuation="rotor"', "controller.motor_lag_compensation=0.3")  # the actuation's kernel
+    assert fused_for('plant.actuation="rotor"', "controller.cross_reaction_feedforward=true")
+    assert fused_for("controller.gravity_feedforward=true")
     assert not fused_for('plant.kind="analytic"')
-    assert not fused_for('plant.actuation="rotor"', "controller.motor_lag_compensation=0.3")
-    assert not fused_for('plant.actuation="rotor"', "controller.cross_reaction_feedforward=true")
     assert not fused_for('plant.friction="smooth"')
     assert not fused_for('controller.kind="pid"')
-    assert not fused_for("controller.gravity_feedforward=true")

@@ -171,6 +171,30 @@ def test_motor_and_cross_reaction_models_follow_the_analytic_plant():
     assert worst < 1e-12  # exact propagation against RK4 on the same linear lags
 
 
+def test_the_actuations_own_state_follows_the_analytic_plant_it_drives():
+    """The rotor actuation with every addition on (kernels/actuation.py): the motors' and the
+    cross-reaction model's state it carries equals the plant's rotors and MR at every sample, the voltages
+    being its own (saturated ones included)."""
+    rng = np.random.default_rng(8)
+    plant = AnalyticPlant(P, "rotor", DT, friction="none")
+    start = InitialState(main_rotor=0.3, tail_rotor=-0.1, cross_reaction=0.02)
+    plant.reset(start)
+    act = make_actuation("rotor", P, 0.02, 0.07, gravity=True, cross_reaction=True, dt=DT,
+                         lag_compensation=0.3, initial=start)  # fmt: skip
+    worst, saturated = 0.0, 0
+    for v_yaw, v_pitch in rng.normal(0, 40, size=(200, 2)).repeat(5, axis=0):
+        tau2, tau1, mr = plant.internal()
+        main_tau, tail_tau, cr_tau1, cr_lag = act.state
+        kc, t0, tp = P.kc, P.T0, P.Tp
+        predicted_mr = kc * t0 / tp * cr_tau1 + kc * (1 - t0 / tp) * cr_lag
+        worst = max(worst, abs(tau1 - main_tau), abs(tau2 - tail_tau), abs(tau1 - cr_tau1), abs(mr - predicted_mr))
+        u_tail, u_main, sat_tail, sat_main = act.apply(v_yaw, v_pitch, plant.observe()[1])
+        saturated += sat_tail + sat_main
+        plant.step(u_tail, u_main, DT)
+    assert saturated > 50  # the limits were reached, and the models followed through them
+    assert worst < 1e-12
+
+
 def test_the_cross_reaction_mean_over_a_step_is_the_plants_mean():
     # MR over one step under a held voltage, integrated finely from the plant, against the closed form
     start = InitialState(yaw=0.0, pitch=0.0, main_rotor=0.4, cross_reaction=-0.05)

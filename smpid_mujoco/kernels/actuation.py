@@ -1,0 +1,85 @@
+"""The standard model's actuation at one control step: the controllers' outputs to axis moments or motor
+voltages, with the gravity and cross-reaction feed-forwards and motor-lag compensation.
+
+The formulas and why are smpid_mujoco/actuation.py's docstring (its classes are checked wrappers over
+these functions; the fused MuJoCo loop and the lanes call them too). ``R`` is one actuation's row of
+constants in ROW order (actuation._Actuation.row builds it); the state — the main and tail motors' rotor
+values and the cross-reaction model's (tau1, L) — goes in and comes out.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .rotor import inverse_moment_curve
+
+ROW = (
+    "rotor", "iy", "ip", "gravity", "Mg", "a1", "b1", "a2", "b2", "main_gain", "tail_gain", "u_max", "tc",
+    "main_lag", "main_decay", "tail_lag", "tail_decay", "cross", "kc", "T0", "Tp", "cr_motor_decay",
+    "cr_lag_decay", "cr_motor_mean", "cr_lag_mean",
+)  # fmt: skip
+(ROTOR, IY, IP, GRAVITY, MG, A1, B1, A2, B2, MAIN_GAIN, TAIL_GAIN, U_MAX, TC, MAIN_LAG, MAIN_DECAY, TAIL_LAG,
+ TAIL_DECAY, CROSS, KC, T0, TP, CR_MOTOR_DECAY, CR_LAG_DECAY, CR_MOTOR_MEAN, CR_LAG_MEAN) = range(len(ROW))  # fmt: skip
+
+
+def motor_voltage(tau, lag, tc, tau_wanted, gain, u_max):
+    """The voltage that drives a motor's rotor from tau toward ``tau_wanted`` — as a lag of time constant
+    tc would (motor-lag compensation, tc > 0), or the static inversion tau_wanted / gain — clipped to
+    +-u_max: (u, saturated)."""
+    u = (tau + lag / tc * (tau_wanted - tau)) / gain if tc > 0.0 else tau_wanted / gain
+    if -u_max <= u <= u_max:
+        return u, False
+    return (u_max if u > 0.0 else -u_max), True
+
+
+def motor_advance(tau, gain, decay, u):
+    """The motor's rotor value one control step on with u held: tau' = (k u - T0 tau)/T1, exactly."""
+    target = gain * u
+    return target + (tau - target) * decay
+
+
+def cross_reaction(kc, T0, Tp, tau1, lag):
+    """MR = kc T0/Tp tau1 + kc (1 - T0/Tp) L: the lead-lag kc (T0 s + 1)/(Tp s + 1) split in two parts."""
+    return kc * T0 / Tp * tau1 + kc * (1.0 - T0 / Tp) * lag
+
+
+def cross_targets(rotor, a1, b1, gain, t_m, Tp, tau1, u_main):
+    """(c, d, A): tau1 tends to c; in rotor actuation tau1 and L are two cascaded lags toward c, tau1 - c
+    = d e^{-t/T}, A = d T/(T - Tp); in torque actuation tau1 = c at once (the inverse moment curve)."""
+    if not rotor:
+        return inverse_moment_curve(u_main, a1, b1), 0.0, 0.0
+    c = gain * u_main
+    d = tau1 - c
+    return c, d, (d * t_m / (t_m - Tp) if t_m != Tp else 0.0)
+
+
+def actuate(R, v_yaw, v_pitch, pitch, main_tau, tail_tau, cr_tau1, cr_lag):
+    """The plant's inputs for the controllers' outputs at the measured pitch: (u_tail, u_main, tail
+    saturated, main saturated) and the state one step on (main_tau, tail_tau, cr_tau1, cr_lag). Pitch
+    first: the cross-reaction feed-forward needs the main input of this step; the tail is asked for the
+    mean of MR over the step (exact for held inputs), then the cross-reaction model advances."""
+    rotor = R[ROTOR] != 0.0
+    m_pitch = R[IP] * v_pitch
+    if R[GRAVITY] != 0.0:
+        m_pitch = m_pitch + R[MG] * math.sin(pitch)
+    m_yaw = R[IY] * v_yaw
+    u_main, sat_main = m_pitch, False
+    if rotor:
+        tau = inverse_moment_curve(m_pitch, R[A1], R[B1])
+        u_main, sat_main = motor_voltage(main_tau, R[MAIN_LAG], R[TC], tau, R[MAIN_GAIN], R[U_MAX])
+    if R[CROSS] != 0.0:
+        Tp = R[TP]
+        c, d, a = cross_targets(rotor, R[A1], R[B1], R[MAIN_GAIN], R[MAIN_LAG], Tp, cr_tau1, u_main)
+        motor_mean, lag_mean = R[CR_MOTOR_MEAN], R[CR_LAG_MEAN]
+        tau1 = c + d * motor_mean
+        lag = c + a * motor_mean + (cr_lag - c - a) * lag_mean
+        m_yaw += cross_reaction(R[KC], R[T0], Tp, tau1, lag)
+        cr_lag = c + a * R[CR_MOTOR_DECAY] + (cr_lag - c - a) * R[CR_LAG_DECAY]
+        cr_tau1 = c + d * R[CR_MOTOR_DECAY]
+    if not rotor:
+        return m_yaw, m_pitch, False, False, main_tau, tail_tau, cr_tau1, cr_lag
+    tau = inverse_moment_curve(m_yaw, R[A2], R[B2])
+    u_tail, sat_tail = motor_voltage(tail_tau, R[TAIL_LAG], R[TC], tau, R[TAIL_GAIN], R[U_MAX])
+    main_tau = motor_advance(main_tau, R[MAIN_GAIN], R[MAIN_DECAY], u_main)
+    tail_tau = motor_advance(tail_tau, R[TAIL_GAIN], R[TAIL_DECAY], u_tail)
+    return u_tail, u_main, sat_tail, sat_main, main_tau, tail_tau, cr_tau1, cr_lag
