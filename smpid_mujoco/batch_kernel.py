@@ -32,7 +32,8 @@ from .kernels.law import update as _update
 from .kernels.reference import sample as _sample
 from .kernels.rotor import inverse_moment_curve as _inverse
 from .kernels.rotor import moment_curve as _moment
-from .kernels.standard import derivatives as _derivatives
+from .kernels.standard import rk4 as _rk4
+from .kernels.standard import torque_inputs as _torque_inputs
 
 try:
     from numba import njit
@@ -100,15 +101,11 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
     the rest pitch: the model's analytic plant (plants.model_plant.ModelPlant) and its voltage
     actuation (actuation.ModelVoltages) in place of the standard model's."""
     n = P.shape[0]
-    half = 0.5 * h
-    h6 = h / 6.0
     for i in range(n):
         p = P[i]
         pp = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],
               p[15], p[16], p[17], p[18], p[19], p[20])  # fmt: skip
         cy, cp = _constants(law[0, i]), _constants(law[1, i])
-        a1, b1, a2, b2 = p[2], p[3], p[4], p[5]
-        kc, T0, Tp = p[18], p[19], p[20]
         psi, dpsi, phi, dphi, tau1, tau2, mr = x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5], x0[i, 6]
         max_angle, max_rate = bounds[i, 0], bounds[i, 1]
         ykp, ykd, yki, yE, yri, ylm = cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM]
@@ -226,41 +223,15 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
                 if rotor:
                     u1, u2 = um, ut
                 else:
-                    t1 = _inverse(um, a1, b1)
-                    mr += kc * T0 / Tp * (t1 - tau1)
-                    tau1 = t1
-                    tau2 = _inverse(ut, a2, b2)
-                failed = False
-                for _ in range(substeps):
-                    x = (psi, dpsi, phi, dphi, tau1, tau2, mr)
-                    a0, a_1, a_2, a_3, a_4, a_5, a_6 = _derivatives(pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x)
-                    q2 = x[0] + half * a0
-                    b0, b_1, b_2, b_3, b_4, b_5, b_6 = _derivatives(
-                        pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
-                        (q2, x[1] + half * a_1, x[2] + half * a_2, x[3] + half * a_3, x[4] + half * a_4,
-                         x[5] + half * a_5, x[6] + half * a_6),
-                    )  # fmt: skip
-                    q3 = x[0] + half * b0
-                    c0, c_1, c_2, c_3, c_4, c_5, c_6 = _derivatives(
-                        pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
-                        (q3, x[1] + half * b_1, x[2] + half * b_2, x[3] + half * b_3, x[4] + half * b_4,
-                         x[5] + half * b_5, x[6] + half * b_6),
-                    )  # fmt: skip
-                    q4 = x[0] + h * c0
-                    d0, d_1, d_2, d_3, d_4, d_5, d_6 = _derivatives(
-                        pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
-                        (q4, x[1] + h * c_1, x[2] + h * c_2, x[3] + h * c_3, x[4] + h * c_4,
-                         x[5] + h * c_5, x[6] + h * c_6),
-                    )  # fmt: skip
-                    # math.sin(inf) raises in the serial plant: a plant failure there, at any stage
-                    failed = failed or math.isinf(x[0]) or math.isinf(q2) or math.isinf(q3) or math.isinf(q4)
-                    psi = x[0] + h6 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
-                    dpsi = x[1] + h6 * (a_1 + 2.0 * b_1 + 2.0 * c_1 + d_1)
-                    phi = x[2] + h6 * (a_2 + 2.0 * b_2 + 2.0 * c_2 + d_2)
-                    dphi = x[3] + h6 * (a_3 + 2.0 * b_3 + 2.0 * c_3 + d_3)
-                    tau1 = x[4] + h6 * (a_4 + 2.0 * b_4 + 2.0 * c_4 + d_4)
-                    tau2 = x[5] + h6 * (a_5 + 2.0 * b_5 + 2.0 * c_5 + d_5)
-                    mr = x[6] + h6 * (a_6 + 2.0 * b_6 + 2.0 * c_6 + d_6)
+                    psi, dpsi, phi, dphi, tau1, tau2, mr = _torque_inputs(
+                        pp, um, ut, (psi, dpsi, phi, dphi, tau1, tau2, mr)
+                    )
+                for _ in range(substeps):  # AnalyticPlant.step: kernels.standard.rk4
+                    x, failed_now = _rk4(
+                        pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch, (psi, dpsi, phi, dphi, tau1, tau2, mr), h
+                    )
+                    psi, dpsi, phi, dphi, tau1, tau2, mr = x
+                    failed = failed or failed_now
             if failed:
                 rows[i] = step
                 status[i] = 2
@@ -384,7 +355,7 @@ python_lanes, python_mujoco_controls = _lanes, _mujoco_controls
 if COMPILED:
     _mean_moment = njit(cache=True)(_mean_moment)
     _inverse, _moment = njit(cache=True)(_inverse), njit(cache=True)(_moment)  # first: the functions below call them
-    _derivatives = jit(_derivatives)  # kernels/standard.py's, its own callees compiled with it
+    _rk4, _torque_inputs = jit(_rk4), jit(_torque_inputs)  # kernels/standard.py's, callees compiled with them
     _constants, _row, _output, _update = (njit(cache=True)(f) for f in (_constants, _row, _output, _update))
     _encoder, _estimate_rate, _delayed, _axis_moment = (
         jit(f) for f in (_encoder, _estimate_rate, _delayed, _axis_moment)

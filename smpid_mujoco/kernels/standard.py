@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from .rotor import moment_curve
+from .rotor import inverse_moment_curve, moment_curve
 
 PARAMS = ("I1", "I2", "a1", "b1", "a2", "b2", "Mg", "B1_pitch", "B2_pitch", "B1_yaw", "B2_yaw", "Kgy",
           "k1", "T11", "T10", "k2", "T21", "T20", "kc", "T0", "Tp")  # fmt: skip
@@ -54,3 +54,42 @@ def derivatives(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x):
     ddq = (m1 - Mg * math.sin(q) - B1p * dq - B2p * fq - kg * m1 * dw * math.cos(q) + d_pitch) / I1
     ddw = (m2 - B1y * dw - B2y * coulomb(friction, vs, dw) - cr + d_yaw) / I2
     return dq, ddq, dw, ddw, dr1, dr2, dcr
+
+
+def rk4(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x, h):
+    """One classical fourth-order Runge-Kutta step of the model, inputs held: (x one step on, failed).
+
+    ``failed``: a stage's pitch reached the sine infinite. CPython's math.sin raises there (the serial
+    plant fails with a math domain error, before ``failed`` could be returned); compiled, sin(inf) is a NaN
+    and the flag says what the serial plant would have raised."""
+    half = 0.5 * h
+    a = derivatives(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x)
+    x2 = (x[0] + half * a[0], x[1] + half * a[1], x[2] + half * a[2], x[3] + half * a[3], x[4] + half * a[4],
+          x[5] + half * a[5], x[6] + half * a[6])  # fmt: skip
+    b = derivatives(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x2)
+    x3 = (x[0] + half * b[0], x[1] + half * b[1], x[2] + half * b[2], x[3] + half * b[3], x[4] + half * b[4],
+          x[5] + half * b[5], x[6] + half * b[6])  # fmt: skip
+    c = derivatives(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x3)
+    x4 = (x[0] + h * c[0], x[1] + h * c[1], x[2] + h * c[2], x[3] + h * c[3], x[4] + h * c[4], x[5] + h * c[5],
+          x[6] + h * c[6])  # fmt: skip
+    d = derivatives(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x4)
+    failed = math.isinf(x[0]) or math.isinf(x2[0]) or math.isinf(x3[0]) or math.isinf(x4[0])
+    h6 = h / 6.0
+    return (
+        x[0] + h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]),
+        x[1] + h6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]),
+        x[2] + h6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2]),
+        x[3] + h6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3]),
+        x[4] + h6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4]),
+        x[5] + h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5]),
+        x[6] + h6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6]),
+    ), failed
+
+
+def torque_inputs(P, m_main, m_tail, x):
+    """Torque actuation's inputs: the rotor values that give the commanded moments (the inverse moment
+    curves), held over the step, and MR's jump by kc T0/Tp times tau1's (the lead term's impulse): x with
+    tau1, tau2 and MR replaced."""
+    I1, I2, a1, b1, a2, b2, Mg, B1p, B2p, B1y, B2y, kg, k1, T11, T10, k2, T21, T20, kc, T0, Tp = P
+    tau1 = inverse_moment_curve(m_main, a1, b1)
+    return x[0], x[1], x[2], x[3], tau1, inverse_moment_curve(m_tail, a2, b2), x[6] + kc * T0 / Tp * (tau1 - x[4])

@@ -35,9 +35,8 @@ from dataclasses import asdict
 
 from ..kernels import standard
 from ..params import TRMSParams
-from ..rotor import main_rotor_for_moment, tail_rotor_for_moment
 from ..schema import ACTUATIONS, FRICTIONS, INPUT_UNITS
-from .base import InitialState, rk4_step, substeps
+from .base import InitialState, substeps
 
 
 def friction_law(kind: str, velocity_scale: float):
@@ -109,18 +108,14 @@ class AnalyticPlant:
         x = self._x
         if self._rotor_mode:
             self._u1, self._u2 = u_main, u_tail
-        else:
-            p = self.params
-            tau1 = main_rotor_for_moment(p, u_main)
-            x[6] += p.kc * p.T0 / p.Tp * (tau1 - x[4])  # impulse of the lead term
-            x[4] = tau1
-            x[5] = tail_rotor_for_moment(p, u_tail)
-        u1, u2 = self._u1, self._u2
-        f = lambda s: self.derivatives(s, u1, u2)  # noqa: E731
+        else:  # the rotors give the moments at once; MR takes the lead term's impulse
+            x = standard.torque_inputs(self._P, u_main, u_tail, x)
+        P, rotor, friction, vs = self._P, self._rotor_mode, self._friction_code, self.friction_velocity
+        u1, u2, d_yaw, d_pitch = self._u1, self._u2, self._d_yaw, self._d_pitch
         h = self.physics_step
         for _ in range(substeps(dt, h)):
-            x = rk4_step(f, x, h)
-        self._x = x
+            x, _ = standard.rk4(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x, h)  # kernels/standard.py
+        self._x = list(x)
 
     def disturb(self, yaw_moment: float, pitch_moment: float) -> None:
         self._d_yaw, self._d_pitch = yaw_moment, pitch_moment
