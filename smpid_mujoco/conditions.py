@@ -71,13 +71,18 @@ class _RateEstimator:
     code = 0
 
     def __init__(self, h: float, c1: float = 0.0, c2: float = 0.0):
-        self.h = h
-        self.constants = (h, c1, c2)
-        self.state = (0.0, 0.0, 0.0)  # (started, s1, s2)
+        self.h, self._c1, self._c2 = h, c1, c2
+        self._started = self._s1 = self._s2 = 0.0
+
+    @property
+    def constants(self) -> tuple[float, float, float]:
+        """(h, c1, c2) as kernels.conditions.estimate_rate takes them."""
+        return self.h, self._c1, self._c2
 
     def __call__(self, y: float) -> float:
-        rate, *state = kernel.estimate_rate(self.code, *self.constants, *self.state, y)
-        self.state = tuple(state)
+        rate, self._started, self._s1, self._s2 = kernel.estimate_rate(
+            self.code, self.h, self._c1, self._c2, self._started, self._s1, self._s2, y
+        )
         return rate
 
 

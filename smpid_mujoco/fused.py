@@ -61,7 +61,8 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     iy, ip = actuation.inertia_yaw, actuation.inertia_pitch
     rotor = p._rotor_mode
     # the actuation (kernels.actuation.actuate on its row and state; the paper's case u = I v inline)
-    plain, act_row, act_state = actuation.plain, actuation.row, actuation.state
+    plain, act_row = actuation.plain, actuation.row
+    m_tau, t_tau, c_tau, c_lag = actuation.state
     if rotor:
         a_main, a_tail, a_lead = p._a_main, p._a_tail, p._a_lead
         g1, g2 = p._g1, p._g2
@@ -131,9 +132,8 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
             u_tail, u_main, sat_tail, sat_main = iy * v_yaw, ip * v_pitch, False, False
         else:
             u_tail, u_main, sat_tail, sat_main, m_tau, t_tau, c_tau, c_lag = actuate(
-                act_row, v_yaw, v_pitch, pitch, *act_state
+                act_row, v_yaw, v_pitch, pitch, m_tau, t_tau, c_tau, c_lag
             )
-            act_state = (m_tau, t_tau, c_tau, c_lag)
         if rotor:
             a = act.tolist()  # MujocoPlant.internal, rotor actuation
             in_main, in_tail = g1 * a[a_main], g2 * a[a_tail]
@@ -194,7 +194,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     cy.e1, cy.e2, cy.s, cy.xd1 = y_e1, y_e2, y_s, y_xd1
     cp.e1, cp.e2, cp.s, cp.xd1 = p_e1, p_e2, p_s, p_xd1
     p._tau1, p._tau2, p._yaw_acc = tau1, tau2, yaw_acc
-    actuation.state = act_state
+    actuation.state = (m_tau, t_tau, c_tau, c_lag)
     if diverged is not None and diverged["reason"].startswith("the plant failed"):
         p._seen = None
     return diverged

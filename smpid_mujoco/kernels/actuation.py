@@ -18,8 +18,6 @@ ROW = (
     "main_lag", "main_decay", "tail_lag", "tail_decay", "cross", "kc", "T0", "Tp", "cr_motor_decay",
     "cr_lag_decay", "cr_motor_mean", "cr_lag_mean",
 )  # fmt: skip
-(ROTOR, IY, IP, GRAVITY, MG, A1, B1, A2, B2, MAIN_GAIN, TAIL_GAIN, U_MAX, TC, MAIN_LAG, MAIN_DECAY, TAIL_LAG,
- TAIL_DECAY, CROSS, KC, T0, TP, CR_MOTOR_DECAY, CR_LAG_DECAY, CR_MOTOR_MEAN, CR_LAG_MEAN) = range(len(ROW))  # fmt: skip
 
 
 def motor_voltage(tau, lag, tc, tau_wanted, gain, u_max):
@@ -57,29 +55,55 @@ def actuate(R, v_yaw, v_pitch, pitch, main_tau, tail_tau, cr_tau1, cr_lag):
     """The plant's inputs for the controllers' outputs at the measured pitch: (u_tail, u_main, tail
     saturated, main saturated) and the state one step on (main_tau, tail_tau, cr_tau1, cr_lag). Pitch
     first: the cross-reaction feed-forward needs the main input of this step; the tail is asked for the
-    mean of MR over the step (exact for held inputs), then the cross-reaction model advances."""
-    rotor = R[ROTOR] != 0.0
-    m_pitch = R[IP] * v_pitch
-    if R[GRAVITY] != 0.0:
-        m_pitch = m_pitch + R[MG] * math.sin(pitch)
-    m_yaw = R[IY] * v_yaw
+    mean of MR over the step (exact for held inputs), then the cross-reaction model advances; the motors'
+    models advance where motor-lag compensation reads them."""
+    (
+        rotor,
+        iy,
+        ip,
+        gravity,
+        Mg,
+        a1,
+        b1,
+        a2,
+        b2,
+        main_gain,
+        tail_gain,
+        u_max,
+        tc,
+        main_lag,
+        main_decay,
+        tail_lag,
+        tail_decay,
+        cross,
+        kc,
+        T0,
+        Tp,
+        cr_motor_decay,
+        cr_lag_decay,
+        cr_motor_mean,
+        cr_lag_mean,
+    ) = R  # ROW
+    m_pitch = ip * v_pitch
+    if gravity != 0.0:
+        m_pitch = m_pitch + Mg * math.sin(pitch)
+    m_yaw = iy * v_yaw
     u_main, sat_main = m_pitch, False
-    if rotor:
-        tau = inverse_moment_curve(m_pitch, R[A1], R[B1])
-        u_main, sat_main = motor_voltage(main_tau, R[MAIN_LAG], R[TC], tau, R[MAIN_GAIN], R[U_MAX])
-    if R[CROSS] != 0.0:
-        Tp = R[TP]
-        c, d, a = cross_targets(rotor, R[A1], R[B1], R[MAIN_GAIN], R[MAIN_LAG], Tp, cr_tau1, u_main)
-        motor_mean, lag_mean = R[CR_MOTOR_MEAN], R[CR_LAG_MEAN]
-        tau1 = c + d * motor_mean
-        lag = c + a * motor_mean + (cr_lag - c - a) * lag_mean
-        m_yaw += cross_reaction(R[KC], R[T0], Tp, tau1, lag)
-        cr_lag = c + a * R[CR_MOTOR_DECAY] + (cr_lag - c - a) * R[CR_LAG_DECAY]
-        cr_tau1 = c + d * R[CR_MOTOR_DECAY]
-    if not rotor:
+    if rotor != 0.0:
+        tau = inverse_moment_curve(m_pitch, a1, b1)
+        u_main, sat_main = motor_voltage(main_tau, main_lag, tc, tau, main_gain, u_max)
+    if cross != 0.0:
+        c, d, a = cross_targets(rotor != 0.0, a1, b1, main_gain, main_lag, Tp, cr_tau1, u_main)
+        tau1 = c + d * cr_motor_mean
+        lag = c + a * cr_motor_mean + (cr_lag - c - a) * cr_lag_mean
+        m_yaw += cross_reaction(kc, T0, Tp, tau1, lag)
+        cr_lag = c + a * cr_motor_decay + (cr_lag - c - a) * cr_lag_decay
+        cr_tau1 = c + d * cr_motor_decay
+    if rotor == 0.0:
         return m_yaw, m_pitch, False, False, main_tau, tail_tau, cr_tau1, cr_lag
-    tau = inverse_moment_curve(m_yaw, R[A2], R[B2])
-    u_tail, sat_tail = motor_voltage(tail_tau, R[TAIL_LAG], R[TC], tau, R[TAIL_GAIN], R[U_MAX])
-    main_tau = motor_advance(main_tau, R[MAIN_GAIN], R[MAIN_DECAY], u_main)
-    tail_tau = motor_advance(tail_tau, R[TAIL_GAIN], R[TAIL_DECAY], u_tail)
+    tau = inverse_moment_curve(m_yaw, a2, b2)
+    u_tail, sat_tail = motor_voltage(tail_tau, tail_lag, tc, tau, tail_gain, u_max)
+    if tc > 0.0:  # the motors' models: only motor-lag compensation reads them
+        main_tau = motor_advance(main_tau, main_gain, main_decay, u_main)
+        tail_tau = motor_advance(tail_tau, tail_gain, tail_decay, u_tail)
     return u_tail, u_main, sat_tail, sat_main, main_tau, tail_tau, cr_tau1, cr_lag
