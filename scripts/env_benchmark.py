@@ -1,6 +1,8 @@
 """The Gymnasium environment's speed against ``simulate``, measured side by side in one run: steps per
 second of one environment (random actions; the paper's law as a policy), of the vector environment (8
-lanes, lane-steps per second), and of ``simulate`` of the same scenario, on both plants. Medians of 3.
+lanes, lane-steps per second), and of ``simulate`` of the same scenario, on both plants; then 64 analytic
+lanes of the vector environment over lanes (envs/lanes.py) against a ``SyncVectorEnv`` of 64 TRMSEnv
+(issue 22's target: >= 10 x). Medians of 3.
 
     .venv/bin/python scripts/env_benchmark.py [--steps 5000]
 """
@@ -35,6 +37,32 @@ def main() -> None:
     n = args.steps
     for plant in ("analytic", "mujoco"):
         bench(plant, n)
+    lanes_against_sync(64, 500)
+
+
+def lanes_against_sync(lanes: int, steps: int) -> None:
+    import functools
+
+    from smpid_mujoco.envs.lanes import TRMSVectorEnv
+
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, lanes, 2))
+
+    def rate(vec) -> float:
+        vec.reset(seed=0)
+        vec.step(actions[0])  # compiled (or loaded from numba's cache) before timing
+
+        def run():
+            for a in actions:
+                vec.step(a)
+
+        return median_rate(run, steps * lanes)
+
+    over_lanes = rate(TRMSVectorEnv(lanes, plant="analytic"))
+    sync = rate(gymnasium.vector.SyncVectorEnv([functools.partial(envs.TRMSEnv, plant="analytic")] * lanes))
+    print(
+        f"vector env, {lanes} analytic lanes: over lanes {over_lanes / 1e3:7.1f} k lane-steps/s, SyncVectorEnv "
+        f"{sync / 1e3:5.1f} k: {over_lanes / sync:.0f} x (target >= 10 x)"
+    )
 
 
 def bench(plant: str, n: int) -> None:

@@ -110,7 +110,6 @@ def _conditions(scenarios: list[Scenario], plants) -> tuple:
     """The lanes' real-machine conditions as batch_kernel reads them: (cond (lane, COND), noise (lane, 2,
     step + 1), dist (lane, 2, step), line (lane, 2 max delay), whether any lane has any), each lane's read
     from the very objects its serial run builds (loop._conditions: the same noise streams)."""
-    from .kernels.conditions import RATE_CODES
     from .loop import _conditions as serial_conditions
 
     n = len(scenarios)
@@ -125,27 +124,36 @@ def _conditions(scenarios: list[Scenario], plants) -> tuple:
     for i, (s, plant) in enumerate(zip(scenarios, plants)):
         yaw0, pitch0, _, _ = plant.observe()
         sensors, delay, disturbance = serial_conditions(s, yaw0, pitch0, True)
-        row = {"delay": float(s.sensors.delay)}
-        if sensors is not None:
-            for axis, encoder, stream in zip(AXES, sensors.encoders, sensors.noise):
-                if encoder is not None:
-                    row[f"enc_{axis}"], row[f"start_{axis}"] = encoder.resolution, encoder.start
-                if stream is not None:
-                    row[f"noise_{axis}"] = 1.0
-                    noise[i, AXES.index(axis)] = stream
-            estimator = sensors.rates[0]
-            row["rate"] = float(RATE_CODES[s.sensors.rate])
-            if estimator is not None:
-                row["rate_h"], row["rate_c1"], row["rate_c2"] = estimator.constants
-        if disturbance is not None:
-            row["disturbed"] = 1.0
-            for prefix, axis in (("dy", disturbance.yaw), ("dp", disturbance.pitch)):
-                c = axis.config
-                row.update({f"{prefix}_step": c.step_value, f"{prefix}_time": c.step_time,
-                            f"{prefix}_amp": c.sine_amplitude, f"{prefix}_omega": axis.omega})  # fmt: skip
-                dist[i, 0 if prefix == "dy" else 1] = axis.noise[: dist.shape[2]]
-        cond[i] = [row.get(name, 0.0) for name in COND]
+        cond[i] = condition_row(s, sensors, disturbance, noise[i], dist[i])
     return cond, noise, dist, line, True
+
+
+def condition_row(s: Scenario, sensors, disturbance, noise: np.ndarray, dist: np.ndarray) -> list[float]:
+    """One lane's row of batch_kernel.COND from its own conditions objects (conditions.Sensors, .Disturbance;
+    None where off), their noise streams written into noise (2, samples) and dist (2, steps)."""
+    from .kernels.conditions import RATE_CODES
+
+    row = {"delay": float(s.sensors.delay)}
+    if sensors is not None:
+        for j, (axis, encoder, stream) in enumerate(zip(AXES, sensors.encoders, sensors.noise)):
+            if encoder is not None:
+                row[f"enc_{axis}"], row[f"start_{axis}"] = encoder.resolution, encoder.start
+            if stream is not None:
+                row[f"noise_{axis}"] = 1.0
+                noise[j, : len(stream)] = stream
+        estimator = sensors.rates[0]
+        row["rate"] = float(RATE_CODES[s.sensors.rate])
+        if estimator is not None:
+            row["rate_h"], row["rate_c1"], row["rate_c2"] = estimator.constants
+    if disturbance is not None:
+        row["disturbed"] = 1.0
+        for j, (prefix, axis) in enumerate((("dy", disturbance.yaw), ("dp", disturbance.pitch))):
+            c = axis.config
+            row.update({f"{prefix}_step": c.step_value, f"{prefix}_time": c.step_time,
+                        f"{prefix}_amp": c.sine_amplitude, f"{prefix}_omega": axis.omega})  # fmt: skip
+            m = min(len(axis.noise), dist.shape[1])
+            dist[j, :m] = axis.noise[:m]
+    return [float(row.get(name, 0.0)) for name in COND]
 
 
 def shape(scenario: Scenario) -> tuple:

@@ -217,7 +217,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
             failed = False
             if code != 0:  # ---- ModelPlant.step ----
                 for _ in range(substeps):
-                    xm = _model_rk4(code, Kl, xm, ut, um, d_yaw, d_pitch, h)
+                    xm, failed_now = _model_rk4(code, Kl, xm, ut, um, d_yaw, d_pitch, h)
+                    failed = failed or failed_now
             else:
                 # ---- AnalyticPlant.step ----
                 if rotor:

@@ -79,6 +79,11 @@ class _RateEstimator:
         """(h, c1, c2) as kernels.conditions.estimate_rate takes them."""
         return self.h, self._c1, self._c2
 
+    @property
+    def state(self) -> tuple[float, float, float]:
+        """(started, s1, s2) as kernels.conditions.estimate_rate takes them."""
+        return self._started, self._s1, self._s2
+
     def __call__(self, y: float) -> float:
         rate, self._started, self._s1, self._s2 = kernel.estimate_rate(
             self.code, self.h, self._c1, self._c2, self._started, self._s1, self._s2, y
@@ -158,11 +163,11 @@ class Delay:
     """The command of step k applied from step k + d: a delay line primed with d zero commands."""
 
     def __init__(self, samples: int):
-        self._line = [0.0] * (2 * samples)
-        self._head = 0
+        self.line = [0.0] * (2 * samples)  # kernels.conditions.delayed's line and head
+        self.head = 0
 
     def __call__(self, u_tail: float, u_main: float) -> tuple[float, float]:
-        u_tail, u_main, self._head = kernel.delayed(self._line, self._head, u_tail, u_main)
+        u_tail, u_main, self.head = kernel.delayed(self.line, self.head, u_tail, u_main)
         return u_tail, u_main
 
 

@@ -99,6 +99,11 @@ class AxisReference:
         return (code, c.offset, c.amplitude, c.period, self._omega, self._w, self._a, self._b, self._c, self._x3)
 
     @property
+    def prefilter(self) -> tuple[float, float, float]:
+        """The prefilter's state (x1, x2, x3) now."""
+        return self._x1, self._x2, self._x3
+
+    @property
     def held(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(times, values): values[i] is held from times[i - 1] on (set-points and csv; kernels.reference.held)."""
         return self._times, self._values

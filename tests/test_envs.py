@@ -130,6 +130,84 @@ def test_vector_lanes_are_single_episodes():
     vec.close()
 
 
+def _lanes_against_singles(vec, singles, seed: int, steps: int) -> int:
+    """Drive the vector environment and the single environments with the same random actions (beyond the
+    limits too), the singles reset by hand where the vector autoresets (Gymnasium's next step): every
+    observation, reward, terminated and truncated equal. Returns how many episodes ended."""
+    obs, _ = vec.reset(seed=seed)
+    for i, e in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], e.reset(seed=seed + i)[0])
+    rng = np.random.default_rng(seed)
+    autoreset = np.zeros(len(singles), dtype=bool)
+    ended = 0
+    for k in range(steps):
+        actions = rng.uniform(-1.2, 1.2, (len(singles), 2))
+        obs, rewards, terminated, truncated, _ = vec.step(actions)
+        for i, e in enumerate(singles):
+            if autoreset[i]:
+                o, r, te, tr = e.reset()[0], 0.0, False, False
+            else:
+                o, r, te, tr, _ = e.step(actions[i])
+            np.testing.assert_array_equal(obs[i], o, err_msg=f"step {k}, lane {i}")
+            assert (rewards[i], terminated[i], truncated[i]) == (r, te, tr), (k, i)
+        autoreset = terminated | truncated
+        ended += int(autoreset.sum())
+    return ended
+
+
+LANE_SCENARIOS = {
+    "paper-rotor": ("paper-rotor", []),
+    "lab-sensors+delay+square": ("lab", [{"run": {"duration": 0.1}}]),
+    "tastemirov+levant+disturbance+sine": (
+        "trms-rotor-models",
+        [
+            {
+                "run": {"duration": 0.15, "max_abs_rate": 0.5},
+                "sensors": {"noise_yaw": 1e-3, "rate": "levant", "delay": 2},
+                "disturbance": {"yaw": {"noise_std": 1e-3}},
+                "reference": {"pitch": {"waveform": "sine", "prefilter": 2.0}},
+            }
+        ],
+    ),  # fmt: skip
+    "rotondo2013": ("trms-rotor-models", [{"plant": {"model": "rotondo2013"}, "run": {"duration": 0.12}}]),
+}
+
+
+@pytest.mark.parametrize("kernel", ["python", "auto"])
+@pytest.mark.parametrize("name", LANE_SCENARIOS)
+def test_the_vector_environment_over_lanes_is_single_episodes_with_autoreset(name, kernel):
+    """TRMSVectorEnv (one compiled call per step) against four single environments: the same observations,
+    rewards and episode ends bit for bit, through episode ends (truncated, and terminated by the bounds),
+    Gymnasium's next-step autoreset, sensors, delay, disturbances, waveforms and every model."""
+    from smpid_mujoco.envs.lanes import TRMSVectorEnv
+    from smpid_mujoco.scenarios import load
+
+    base, changes = LANE_SCENARIOS[name]
+    scenario = load(base, [{"plant": {"kind": "analytic", "actuation": "rotor"}}, *changes])
+    vec = TRMSVectorEnv(4, kernel=kernel, scenario=scenario, plant="analytic")
+    singles = [envs.TRMSEnv(scenario=scenario, plant="analytic") for _ in range(4)]
+    ended = _lanes_against_singles(vec, singles, 10, 300)
+    if name != "paper-rotor":
+        assert ended >= 4  # every lane reached an episode end and was reset
+    assert isinstance(gymnasium.make_vec(envs.ENV_ID, num_envs=2, vectorization_mode="vector_entry_point",
+                                         plant="analytic").unwrapped, TRMSVectorEnv)  # fmt: skip
+
+
+def test_the_vector_environment_refuses_bad_actions_and_seeds():
+    from smpid_mujoco.envs.lanes import TRMSVectorEnv
+
+    vec = TRMSVectorEnv(3, plant="analytic")
+    vec.reset(seed=1)
+    for bad, says in (([[0.0, 0.0]] * 2, "shape"), ([[np.nan, 0.0]] * 3, "finite"), ("x", "actions")):
+        with pytest.raises(InputError, match=says):
+            vec.step(bad)
+    with pytest.raises(InputError, match="seed"):
+        vec.reset(seed=[1, 2])
+    with pytest.raises(InputError, match="num_envs"):
+        TRMSVectorEnv(0, plant="analytic")
+    assert isinstance(envs.make_vector(2, plant="mujoco"), gymnasium.vector.SyncVectorEnv)
+
+
 def test_rendering_makes_frames_or_says_what_is_missing(tmp_path):
     try:
         env = envs.TRMSEnv(plant="analytic", render_mode="rgb_array", width=64, height=48)

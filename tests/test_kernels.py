@@ -176,6 +176,7 @@ def test_the_identified_models_compiled_are_the_plain_ones_bit_for_bit(name):
         u = tuple(float(v) for v in rng.uniform(-2, 2, 2))
         q = tuple(float(v) for v in rng.normal(0, 0.01, 2))
         assert rk4(code, Ka, x, *u, *q, 1e-3) == identified.rk4(code, K, x, *u, *q, 1e-3)
+        assert not identified.rk4(code, K, x, *u, *q, 1e-3)[1]
         flags = (bool(rng.integers(2)), bool(rng.integers(2)), float(rng.choice([0.0, 0.3])))
         v = tuple(float(w) for w in rng.normal(0, 3, 3))
         args = (0.02, 0.06, *flags, 1e-3, x, *v)

@@ -5,7 +5,8 @@
 
 - trms.py: TRMSEnv (observation, action, reward, rendering: its docstring);
 - :func:`policy`: the project's controllers as policies (an episode driven by one is ``simulate``);
-- :func:`make_vector`: the vector environment (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``).
+- :func:`make_vector`: the vector environment (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``):
+  lanes.py's TRMSVectorEnv on the analytic plant (one compiled call per step), a SyncVectorEnv otherwise.
 """
 
 from __future__ import annotations
@@ -65,7 +66,16 @@ def policy(kind: str, scenario: str | Scenario = "paper-rotor", **env_options) -
 
 def make_vector(num_envs: int, **kwargs) -> gym.vector.VectorEnv:
     """``num_envs`` TRMSEnv lanes stepped together, each resetting itself after its episode ends
-    (Gymnasium's next-step autoreset); lane i is the single environment seeded as the vector's lane i."""
+    (Gymnasium's next-step autoreset); lane i is the single environment seeded as the vector's lane i.
+
+    On the analytic plant (every TRMS model) a :class:`~smpid_mujoco.envs.lanes.TRMSVectorEnv`: all lanes in
+    one compiled call; on the MuJoCo and rigid-body plants, or rendering, a ``gymnasium.vector.SyncVectorEnv``
+    (MuJoCo's own batch stepping does not take the environment's per-step inputs yet)."""
+    probe = TRMSEnv(**kwargs)  # the arguments checked, the plant known
+    if probe.scenario.plant.kind == "analytic" and probe.render_mode is None:
+        from .lanes import TRMSVectorEnv
+
+        return TRMSVectorEnv(num_envs, **kwargs)
     return gym.vector.SyncVectorEnv([functools.partial(TRMSEnv, **kwargs) for _ in range(num_envs)])
 
 

@@ -32,6 +32,7 @@ import numpy as np
 from ..config import nested, override
 from ..errors import InputError
 from ..inputs import InputSequence
+from ..kernels import episode
 from ..loop import _conditions, _failure, _left_bounds, make_plant, simulate
 from ..plants.base import PlantFailure
 from ..reference import AxisReference
@@ -130,6 +131,15 @@ class TRMSEnv(gym.Env):
         obs, state = self._observation()
         return obs, {"state": state, "t": 0.0, "drawn": drawn, "scenario": s}
 
+    @property
+    def episode(self) -> dict:
+        """The running episode's objects (the vector environment over lanes reads its lanes from them):
+        scenario, plant, references, sensors, delay, disturbance (None where off), the sample index and
+        the voltage limits."""
+        return {"scenario": self._run, "plant": self._plant, "references": self._refs, "sensors": self._sensors,
+                "delay": self._delay, "disturbance": self._disturbance, "n": self._n,
+                "limits": (self._tail_limit, self._main_limit)}  # fmt: skip
+
     def _observation(self):
         yaw, pitch, yaw_rate, pitch_rate = state = self._plant.observe()
         seen = state
@@ -154,8 +164,8 @@ class TRMSEnv(gym.Env):
             raise InputError("action", f"must have shape (2,): (tail, main) in [-1, 1]; got shape {a.shape}")
         if not np.isfinite(a).all():
             raise InputError("action", f"must be finite: (tail, main) in [-1, 1]; got {a.ravel().tolist()}")
-        a = np.clip(a.reshape(2), -1.0, 1.0)
-        u_tail, u_main = float(a[0]) * self._tail_limit, float(a[1]) * self._main_limit
+        a_tail, a_main = (float(v) for v in a.reshape(2))
+        a_tail, a_main, u_tail, u_main = episode.voltages(a_tail, a_main, self._tail_limit, self._main_limit)
         if self._delay is not None:
             u_tail, u_main = self._delay(u_tail, u_main)
         moments = (0.0, 0.0)
@@ -180,10 +190,8 @@ class TRMSEnv(gym.Env):
             diverged = _left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
         obs, state = self._observation()
         w = self.reward_weights
-        ey, ep = obs[4] - yaw, obs[5] - pitch
-        reward = -(w["yaw"] * ey * ey + w["pitch"] * ep * ep + w["effort"] * float(a @ a))
-        if not math.isfinite(reward):
-            reward = -1e6  # a state that left every bound: as bad as it gets, and still a number
+        ey, ep = float(obs[4]) - yaw, float(obs[5]) - pitch
+        reward = episode.reward(w["yaw"], w["pitch"], w["effort"], ey, ep, a_tail, a_main)
         terminated = diverged is not None
         truncated = not terminated and n >= run.n_steps
         info = {"state": state, "disturbance": moments, "t": t, "applied": (u_tail, u_main), "diverged": diverged}

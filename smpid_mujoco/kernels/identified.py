@@ -57,7 +57,8 @@ def derivatives(code, K, x, u_tail, u_main, q_yaw, q_pitch):
 
 
 def rk4(code, K, x, u_tail, u_main, q_yaw, q_pitch, h):
-    """One classical fourth-order Runge-Kutta step of the model, inputs held (plants.base.rk4_step's)."""
+    """One classical fourth-order Runge-Kutta step of the model, inputs held: (x one step on, failed) —
+    failed: a stage's pitch reached the model's trigonometry infinite (kernels.standard.rk4 says why)."""
     half = 0.5 * h
     a = derivatives(code, K, x, u_tail, u_main, q_yaw, q_pitch)
     x2 = (x[0] + half * a[0], x[1] + half * a[1], x[2] + half * a[2], x[3] + half * a[3], x[4] + half * a[4],
@@ -68,6 +69,8 @@ def rk4(code, K, x, u_tail, u_main, q_yaw, q_pitch, h):
     c = derivatives(code, K, x3, u_tail, u_main, q_yaw, q_pitch)
     x4 = (x[0] + h * c[0], x[1] + h * c[1], x[2] + h * c[2], x[3] + h * c[3], x[4] + h * c[4], x[5] + h * c[5])
     d = derivatives(code, K, x4, u_tail, u_main, q_yaw, q_pitch)
+    ip = index(code)[2]
+    failed = math.isinf(x[ip]) or math.isinf(x2[ip]) or math.isinf(x3[ip]) or math.isinf(x4[ip])
     h6 = h / 6.0
     return (
         x[0] + h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]),
@@ -76,7 +79,7 @@ def rk4(code, K, x, u_tail, u_main, q_yaw, q_pitch, h):
         x[3] + h6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3]),
         x[4] + h6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4]),
         x[5] + h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5]),
-    )
+    ), failed
 
 
 def voltages_for(code, K, m_tail, m_main):
@@ -190,5 +193,5 @@ def actuate(code, K, inertia_yaw, inertia_pitch, gravity, cross, lag, dt, x, v_y
     if main_sat:
         u_main = math.copysign(main_limit, u_main)
     if cross or lag > 0.0:  # advance the rotor estimate over the step
-        x = rk4(code, K, x, u_tail, u_main, 0.0, 0.0, dt)
+        x = rk4(code, K, x, u_tail, u_main, 0.0, 0.0, dt)[0]
     return u_tail, u_main, tail_sat, main_sat, x

@@ -54,7 +54,7 @@ class ModelPlant:
         code, K, h, x = self.code, self.constants, self.physics_step, self._x
         d_yaw, d_pitch = self._d
         for _ in range(substeps(dt, h)):
-            x = identified.rk4(code, K, x, u_tail, u_main, d_yaw, d_pitch, h)
+            x, _ = identified.rk4(code, K, x, u_tail, u_main, d_yaw, d_pitch, h)  # (math.cos(inf) raises first)
         self._x = x
 
     def observe(self) -> tuple[float, float, float, float]:
