@@ -294,12 +294,11 @@ def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) 
 
 
 def mujoco_batchable(scenario: Scenario, kernel: str = "auto") -> bool:
-    """Whether this run can be a MuJoCo lane (run_mujoco_batch): the MuJoCo plant of the standard model,
-    sign or no Coulomb friction, and otherwise what :func:`batchable` asks."""
-    p, s = scenario.plant, scenario.sensors
-    if p.kind != "mujoco" or p.friction == "smooth":
-        return False
-    if p.model != "standard" or s.measuring or s.delay or scenario.disturbance.active:  # not yet MuJoCo lanes
+    """Whether this run can be a MuJoCo lane (run_mujoco_batch): the MuJoCo plant of the standard model
+    (an identified model's MuJoCo form not yet), and otherwise what :func:`batchable` asks — every
+    controller, friction law, reference and condition."""
+    p = scenario.plant
+    if p.kind != "mujoco" or p.model != "standard":
         return False
     return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")), kernel)
 
@@ -356,9 +355,10 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     lane's MjData stepped by one ``mujoco.batch.Batch`` call per control step (``nthread`` threads, 0: all
     cores), each on its own compiled model (:func:`_lane_models`: lanes differ in parameters). Each step does
     what plants.mujoco_plant.MujocoPlant.step does — in torque actuation the rotor values and thrusts in
-    ``ctrl``, in rotor actuation the voltages and the thrusts of each motor's mean moment over the step
-    (Simpson's rule, mujoco_plant._mean_moment), and the gyroscopic moment at mid-step in
-    ``qfrc_applied`` — so a lane equals the serial run.
+    ``ctrl``, in rotor actuation the voltages and the thrusts of each motor's mean moment over the step,
+    the gyroscopic moment at mid-step, smooth friction and the disturbances in ``qfrc_applied``
+    (kernels.mujoco_inputs, the serial plant's own) — so a lane equals the serial run; the sensors and the
+    delay as in the analytic lanes.
     A lane in which MuJoCo warns (it resets that MjData) is run again serially, from the start.
     ``kernel``: "auto" (the controls compiled where numba is installed: one call per step), "numba", or
     "python" (the same functions uncompiled)."""
@@ -373,43 +373,31 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     n_steps, dt, _, _, _, _ = first
     n = len(scenarios)
     p0 = plants[0]
-    vy = p0._vyaw
-    nstep = p0._step_constants(dt)[0]
+    layout = p0.layout  # every lane's model is compiled from one spec: the same indices
+    vy = layout.vyaw
+    nstep = p0.step_row(dt)[0]
     rotor = first[3] == "rotor"
-    if rotor:  # the motors' decays over half and all of a step
-        c1, c2, c3, c4 = (np.array([p._step_constants(dt)[j] for p in plants]) for j in range(1, 5))
-        g1, g2 = np.array([p._g1 for p in plants]), np.array([p._g2 for p in plants])
+    S = np.array([p.step_row(dt)[1] for p in plants], dtype=float)  # kernels.mujoco_inputs.STEP per lane
     batch = Batch(p0.model, n, nthread=nthread, persistent=True)
     _lane_models(batch, [p.model for p in plants])
     qpos, qvel, act, ctrl = (batch.bind(f) for f in ("qpos", "qvel", "act", "ctrl"))
     qfrc, qacc, clock = batch.bind("qfrc_applied"), batch.bind("qacc"), batch.bind("time")
     for i, p in enumerate(plants):  # MujocoPlant.reset's state
         qpos[i], qvel[i], act[i], ctrl[i] = p.data.qpos, p.data.qvel, p.data.act, p.data.ctrl
-    a1, b1, a2, b2 = (np.array([p._curves[j] for p in plants]) for j in range(4))
-    inv_lm = np.array([p._inv_lm for p in plants])
-    inv_lt = np.array([p._inv_lt for p in plants])
-    kgy = np.array([p._kgy for p in plants])
     refs, ref_table, times, values, held_n, referenced = _references(scenarios, plants, dt)
-    max_angle = np.array([s.run.max_abs_angle for s in scenarios])
-    max_rate = np.array([s.run.max_abs_rate for s in scenarios])
     lane = {
-        "iy": [p.actuation.inertia_yaw for p in policies], "ip": [p.actuation.inertia_pitch for p in policies],
-        "a1": a1, "b1": b1, "a2": a2, "b2": b2, "inv_lm": inv_lm, "inv_lt": inv_lt, "kgy": kgy,
-        "max_angle": max_angle, "max_rate": max_rate,
+        "max_angle": [s.run.max_abs_angle for s in scenarios], "max_rate": [s.run.max_abs_rate for s in scenarios],
     }  # fmt: skip
     for j, names in enumerate((("ry", "ry_d", "ry_dd"), ("rp", "rp_d", "rp_dd"))):
         lane.update(zip(names, refs[j].T))
-    if rotor:
-        lane.update(main_half=c1, main_full=c2, tail_half=c3, tail_full=c4, g1=g1, g2=g2)
-        lane["main_gain"] = [p.actuation.main_motor.gain for p in policies]
-        lane["tail_gain"] = [p.actuation.tail_motor.gain for p in policies]
-        lane["u_max"] = [p.actuation.u_max for p in policies]
-    K = np.column_stack([np.broadcast_to(np.asarray(lane.get(name, 0.0), dtype=float), n) for name in LANE])
+    K = np.column_stack([np.asarray(lane[name], dtype=float) for name in LANE])
+    cond, noise, dist, line, conditioned = _conditions(scenarios, plants)
+    head, rate_state = np.zeros(n, dtype=np.int64), np.zeros((n, 2, 3))
     E, act_state = _actuation_tables(policies)
     # the states the kernel carries: both motors' models, the cross-reaction model's (tau1, lag), the prefilters'
     xs = np.column_stack([act_state] + [ref_table[0, :, -1]] * 3 + [ref_table[1, :, -1]] * 3)  # fmt: skip
     law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
-    ix = np.array([getattr(p0, f"_{name}") for name in INDICES], dtype=np.int64)
+    ix = np.array([getattr(layout, name) for name in INDICES], dtype=np.int64)
     rec = np.empty((n, 8, n_steps))
     last = np.full((n, 6), np.nan)
     rows = np.full(n, n_steps, dtype=np.int64)
@@ -420,8 +408,9 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     yaw_acc = np.zeros(n)
     for step in range(n_steps + 1):
         controls(
-            step, 0.5 * dt, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc,
+            step, 0.5 * dt, rotor, qpos, qvel, act, yaw_acc, alive, law, K, S, ix, ctrl, qfrc,
             rec, last, rows, status, at, E, xs, ref_table, times, values, held_n, referenced, dt,
+            cond, noise, dist, line, head, rate_state, conditioned,
         )  # fmt: skip
         if step == n_steps or not alive.any():
             break

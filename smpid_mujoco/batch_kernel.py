@@ -29,6 +29,7 @@ from .kernels.identified import rk4 as _model_rk4
 from .kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
 from .kernels.law import output as _output
 from .kernels.law import update as _update
+from .kernels.mujoco_inputs import inputs as _inputs
 from .kernels.reference import sample as _sample
 from .kernels.rotor import inverse_moment_curve as _inverse
 from .kernels.rotor import moment_curve as _moment
@@ -241,28 +242,27 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         last[i, 0], last[i, 1], last[i, 2], last[i, 3], last[i, 4], last[i, 5] = kept
 
 
-# a MuJoCo lane's constants, as mujoco_controls reads them (batch._mujoco_constants makes the table)
-LANE = (
-    "iy", "ip", "main_gain", "tail_gain", "u_max", "a1", "b1", "a2", "b2", "inv_lm", "inv_lt", "kgy",
-    "main_half", "main_full", "tail_half", "tail_full", "g1", "g2", "max_angle", "max_rate", "ry", "ry_d", "ry_dd",
-    "rp", "rp_d", "rp_dd",
-)  # fmt: skip
-# the model's indices it writes and reads (MujocoPlant's): qpos, qvel, act, ctrl, in this order
+# a MuJoCo lane's bounds and constant references, as mujoco_controls reads them (batch.run_mujoco_batch)
+LANE = ("max_angle", "max_rate", "ry", "ry_d", "ry_dd", "rp", "rp_d", "rp_dd")
+# the model's indices it writes and reads (MujocoPlant.layout's): qpos, qvel, act, ctrl, in this order
 INDICES = ("qyaw", "qpitch", "vyaw", "vpitch", "a_main", "a_tail", "u_lead", "u_lag", "u_main_thrust",
            "u_tail_thrust", "u_main_motor", "u_tail_motor")  # fmt: skip
 
 
 def _mujoco_controls(
-    step, half, rotor, qpos, qvel, act, yaw_acc, alive, law, K, ix, ctrl, qfrc, rec, last, rows, status, at,
-    ext, xs, ref_table, times, values, held_n, referenced, dt,
+    step, half, rotor, qpos, qvel, act, yaw_acc, alive, law, K, S, ix, ctrl, qfrc, rec, last, rows, status, at,
+    ext, xs, ref_table, times, values, held_n, referenced, dt, cond, noise, dist, line, head, rate_state,
+    conditioned,
 ):  # fmt: skip
     """One control step of every live MuJoCo lane, everything before ``Batch.step``: the loop's bound
-    check, the law on both axes and the actuation (ClosedLoop), the row and the gains it used, the law's
-    update, then MujocoPlant.step's inputs (rotor values or voltages and the thrusts in ``ctrl``, the
-    gyroscopic moment at mid-step in ``qfrc_applied``). ``law``: (axis, lane, LAW), its state columns
-    updated in place; K: (lane, LANE); ix: INDICES; rec, last, rows, status, at as in _lanes; ext: (lane,
-    kernels.actuation.ROW) the actuation rows and xs: (lane, 10) the motors', the cross-reaction model's and
-    the prefilters' states (updated in place); the references as in _lanes."""
+    check, the references, what the sensors see, the law on both axes and the actuation (ClosedLoop), the
+    row and the gains it used, the law's update, the delay line and the disturbances, then MujocoPlant.step's
+    inputs (kernels.mujoco_inputs: ``ctrl`` and ``qfrc_applied``). ``law``: (axis, lane, LAW), its state
+    columns updated in place; K: (lane, LANE); S: (lane, kernels.mujoco_inputs.STEP) each lane's step row;
+    ix: INDICES; rec, last, rows, status, at as in _lanes; ext: (lane, kernels.actuation.ROW) the actuation
+    rows and xs: (lane, 10) the motors', the cross-reaction model's and the prefilters' states (updated in
+    place); the references and the conditions as in _lanes, with head (lane) the delay lines' heads and
+    rate_state (lane, 2, 3) the rate estimators' states (updated in place)."""
     qy, qp, vy, vp, a_main, a_tail = ix[0], ix[1], ix[2], ix[3], ix[4], ix[5]
     u_lead, u_lag, u_mth, u_tth, u_mm, u_tm = ix[6], ix[7], ix[8], ix[9], ix[10], ix[11]
     n_steps = rec.shape[2]
@@ -271,7 +271,7 @@ def _mujoco_controls(
             continue
         k = K[i]
         yaw, pitch, yaw_rate, pitch_rate = qpos[i, qy], qpos[i, qp], qvel[i, vy], qvel[i, vp]
-        max_angle, max_rate = k[18], k[19]
+        max_angle, max_rate = k[0], k[1]
         if not (
             abs(yaw) <= max_angle and abs(pitch) <= max_angle and abs(yaw_rate) <= max_rate
             and abs(pitch_rate) <= max_rate
@@ -284,8 +284,8 @@ def _mujoco_controls(
         if step == n_steps:
             continue
         cy, cp = law[0, i], law[1, i]
-        ry, ry_d, ry_dd = k[20], k[21], k[22]
-        rp, rp_d, rp_dd = k[23], k[24], k[25]
+        ry, ry_d, ry_dd = k[2], k[3], k[4]
+        rp, rp_d, rp_dd = k[5], k[6], k[7]
         x = xs[i]
         Ry, Rp = ref_table[0, i], ref_table[1, i]
         if referenced and Ry[0] >= 0.0:
@@ -296,11 +296,31 @@ def _mujoco_controls(
             rp, rp_d, rp_dd, x[7], x[8], x[9] = _reference(
                 Rp, times[1, i], values[1, i], held_n[1, i], step * dt, x[7], x[8], x[9]
             )
+        seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = yaw, pitch, yaw_rate, pitch_rate
+        c_i = cond[i]
+        if conditioned:  # what the controller sees (conditions.Sensors.measure)
+            if c_i[0] > 0.0:
+                seen_yaw = _encoder(yaw, c_i[2], c_i[0])
+            if c_i[4] != 0.0:
+                seen_yaw += noise[i, 0, step]
+            if c_i[1] > 0.0:
+                seen_pitch = _encoder(pitch, c_i[3], c_i[1])
+            if c_i[5] != 0.0:
+                seen_pitch += noise[i, 1, step]
+            rate_code = int(c_i[6])
+            if rate_code != 0:
+                rs = rate_state[i]
+                seen_yaw_rate, rs[0, 0], rs[0, 1], rs[0, 2] = _estimate_rate(
+                    rate_code, c_i[7], c_i[8], c_i[9], rs[0, 0], rs[0, 1], rs[0, 2], seen_yaw
+                )
+                seen_pitch_rate, rs[1, 0], rs[1, 1], rs[1, 2] = _estimate_rate(
+                    rate_code, c_i[7], c_i[8], c_i[9], rs[1, 0], rs[1, 1], rs[1, 2], seen_pitch
+                )
         v_yaw, ye1, ye2, ys, ylm = _output(
-            cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM], ry, ry_d, ry_dd, yaw, yaw_rate
+            cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM], ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate
         )
         v_pitch, pe1, pe2, ps, plm = _output(
-            cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM], rp, rp_d, rp_dd, pitch, pitch_rate
+            cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM], rp, rp_d, rp_dd, seen_pitch, seen_pitch_rate
         )
         if not math.isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state left the numbers
             rows[i] = step
@@ -310,11 +330,17 @@ def _mujoco_controls(
             continue
         cy[LM] = ylm
         cp[LM] = plm
-        a1, b1, a2, b2 = k[5], k[6], k[7], k[8]
         # TorqueActuation / RotorActuation.apply
         ut, um, sat_tail, sat_main, x[0], x[1], x[2], x[3] = _actuate(
-            _row(ext[i]), v_yaw, v_pitch, pitch, x[0], x[1], x[2], x[3]
+            _row(ext[i]), v_yaw, v_pitch, seen_pitch, x[0], x[1], x[2], x[3]
         )
+        d_yaw = d_pitch = 0.0
+        if conditioned and c_i[10] > 0.0:  # the command of d steps ago (conditions.Delay)
+            ut, um, head[i] = _delayed(line[i, : 2 * int(c_i[10])], head[i], ut, um)
+        if conditioned and c_i[19] != 0.0:  # the disturbances (conditions.Disturbance)
+            t = step * dt
+            d_yaw = _axis_moment(c_i[11], c_i[12], c_i[13], c_i[14], t, dist[i, 0, step])
+            d_pitch = _axis_moment(c_i[15], c_i[16], c_i[17], c_i[18], t, dist[i, 1, step])
         r = rec[i]
         r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
         r[4, step] = 1.0 if sat_tail else 0.0
@@ -326,35 +352,37 @@ def _mujoco_controls(
         cy[KP], cy[KD], cy[KI], cy[E0], cy[RI] = ykp, ykd, yki, yE, yri
         pkp, pkd, pki, pE, pri = _update(cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], pe1, pe2, ps, rp, sat_main)
         cp[KP], cp[KD], cp[KI], cp[E0], cp[RI] = pkp, pkd, pki, pE, pri
-        # ---- MujocoPlant.step, up to mj_step ----
+        # ---- MujocoPlant.step, up to mj_step (kernels.mujoco_inputs) ----
+        a_m, a_t = (act[i, a_main], act[i, a_tail]) if rotor else (0.0, 0.0)
+        thrust_main, thrust_tail, filters, _, _, f_yaw, f_pitch = _inputs(
+            _step_row(S[i]), ut, um, a_m, a_t, pitch, yaw_rate, pitch_rate, yaw_acc[i], d_yaw, d_pitch, half
+        )
         c = ctrl[i]
         if rotor:
-            m1 = _mean_moment(act[i, a_main], um, k[12], k[13], k[16], a1, b1)
-            m2 = _mean_moment(act[i, a_tail], ut, k[14], k[15], k[17], a2, b2)
             c[u_mm] = um
             c[u_tm] = ut
-            c[u_lead] = um
-            c[u_lag] = um
-        else:
-            m1, m2 = um, ut
-            tau1 = _inverse(m1, a1, b1)
-            c[u_lead] = tau1
-            c[u_lag] = tau1
-        c[u_mth] = m1 * k[9]
-        c[u_tth] = m2 * k[10]
-        gyro = -k[11] * m1 * (yaw_rate + half * yaw_acc[i]) * math.cos(pitch + half * pitch_rate)
-        qfrc[i, vy] = 0.0
-        qfrc[i, vp] = gyro + 0.0
+        c[u_lead] = filters
+        c[u_lag] = filters
+        c[u_mth] = thrust_main
+        c[u_tth] = thrust_tail
+        qfrc[i, vy] = f_yaw
+        qfrc[i, vp] = f_pitch
 
 
-from .plants.mujoco_plant import _mean_moment  # noqa: E402 - the serial plant's own (compiled below)
+def _step_row(a):
+    """A lane's row of the MuJoCo step table (kernels.mujoco_inputs.STEP) as a tuple (as _constants)."""
+    return (  # one per STEP column
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15],
+        a[16], a[17],
+    )  # fmt: skip
+
 
 COMPILED = njit is not None
 # the kernel's loops as plain Python (kernel="python"): without numba all of it is plain Python; with numba
 # the loops are, and the functions they call are the compiled ones bound below (the same functions)
 python_lanes, python_mujoco_controls = _lanes, _mujoco_controls
 if COMPILED:
-    _mean_moment = njit(cache=True)(_mean_moment)
+    _inputs, _step_row = jit(_inputs), njit(cache=True)(_step_row)
     _inverse, _moment = njit(cache=True)(_inverse), njit(cache=True)(_moment)  # first: the functions below call them
     _rk4, _torque_inputs = jit(_rk4), jit(_torque_inputs)  # kernels/standard.py's, callees compiled with them
     _constants, _row, _output, _update = (njit(cache=True)(f) for f in (_constants, _row, _output, _update))

@@ -2,16 +2,17 @@
 
 The readable loop (``loop._loop``) calls, per control step, each axis's controller (``output`` then
 ``update``), the actuation and the plant's ``step``: method calls and attribute look-ups that cost as much
-as a third of ``mj_step`` itself. For the cases most runs are — the MuJoCo plant of the standard model with
-sign or no Coulomb friction, in ``torque`` or ``rotor`` actuation with or without the feed-forwards and
+as a third of ``mj_step`` itself. For the cases most runs are — the MuJoCo plant of the standard model
+(every friction law), in ``torque`` or ``rotor`` actuation with or without the feed-forwards and
 motor-lag compensation, the sliding-mode law (or its variants ``fixed-gains``, ``smc``,
 ``boundary-layer``) on both axes, no real-machine conditions — :func:`fused_loop` returns a loop that does
 the same arithmetic in the same order with everything in local variables.
 
 It calls the kernels the readable loop's objects call — the law (kernels/law.py), the actuation
 (kernels/actuation.py; the paper's case u = I v inline, as ``_Actuation.apply`` has it), the rotor
-curves — and repeats :meth:`MujocoPlant.step <smpid_mujoco.plants.mujoco_plant.MujocoPlant.step>` and
-``internal`` (the mean thrust of a step is the plant's own function): tests/test_fused.py pins it to the
+curves, MuJoCo's per-step inputs (kernels/mujoco_inputs.py) — and repeats what :meth:`MujocoPlant.step
+<smpid_mujoco.plants.mujoco_plant.MujocoPlant.step>` and ``internal`` write and read, through the plant's
+public ``layout``, ``step_row`` and ``hot_state``: tests/test_fused.py pins it to the
 readable loop bit for bit on every option, and ``simulate(..., fuse=False)`` runs the readable one. When it
 ends, the controllers, the actuation and the plant hold the state the readable loop would have left.
 """
@@ -24,17 +25,16 @@ import mujoco
 
 from .actuation import RotorActuation, TorqueActuation
 from .controller import SlidingModePID
-from .kernels import law
+from .kernels import law, mujoco_inputs
 from .kernels.actuation import actuate
-from .kernels.rotor import inverse_moment_curve
 from .plants import mujoco_plant
 from .plants.base import PlantFailure
-from .plants.mujoco_plant import MujocoPlant, _mean_moment
+from .plants.mujoco_plant import MujocoPlant
 
 
 def fused_loop(plant, policy):
     """The fused loop for this plant and policy, or None where the readable loop must run."""
-    if type(plant) is not MujocoPlant or plant.friction == "smooth":
+    if type(plant) is not MujocoPlant:
         return None
     act = getattr(policy, "actuation", None)
     kind = {"torque": TorqueActuation, "rotor": RotorActuation}[plant.actuation]
@@ -56,46 +56,35 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     diverged = None
 
     p = plant
+    L = p.layout  # the plant's indices, constants and MjData views (no private attribute read here)
     cy, cp = policy.yaw, policy.pitch
     actuation = policy.actuation
     iy, ip = actuation.inertia_yaw, actuation.inertia_pitch
-    rotor = p._rotor_mode
+    rotor = L.rotor
     # the actuation (kernels.actuation.actuate on its row and state; the paper's case u = I v inline)
     plain, act_row = actuation.plain, actuation.row
     m_tau, t_tau, c_tau, c_lag = actuation.state
-    if rotor:
-        a_main, a_tail, a_lead = p._a_main, p._a_tail, p._a_lead
-        g1, g2 = p._g1, p._g2
-        u_main_motor, u_tail_motor = p._u_main_motor, p._u_tail_motor
+    a_main, a_tail, a_lead, a_lag = L.a_main, L.a_tail, L.a_lead, L.a_lag
+    g1, g2, g_lead, g_lag = L.g1, L.g2, L.g_lead, L.g_lag
+    u_main_motor, u_tail_motor = L.u_main_motor, L.u_tail_motor
     yc, pc = cy.row, cp.row  # each axis's row of the law's constants (controller.law_row)
     law_output, law_update = law.output, law.update
-    inverse = inverse_moment_curve
     # controller state
     y_kp, y_kd, y_ki, y_E, y_ri, y_lm = cy.kp, cy.kd, cy.ki, cy.E, cy.ref_integral, cy.lm
     p_kp, p_kd, p_ki, p_E, p_ri, p_lm = cp.kp, cp.kd, cp.ki, cp.E, cp.ref_integral, cp.lm
     y_e1, y_e2, y_s, y_xd1 = cy.e1, cy.e2, cy.s, cy.xd1
     p_e1, p_e2, p_s, p_xd1 = cp.e1, cp.e2, cp.s, cp.xd1
-    # plant constants and state (MujocoPlant.step, torque)
-    c = p._nstep_for.get(dt)
-    if c is None:
-        c = p._nstep_for[dt] = p._step_constants(dt)
-    nstep = c[0]
-    if rotor:
-        c1, c2, c3, c4 = c[1], c[2], c[3], c[4]
+    # plant constants and state (MujocoPlant.step)
+    nstep, S = p.step_row(dt)
     m_, d_ = p.model, p.data
-    qpos, qvel, qacc, act, ctrl, qfrc = p._qpos, p._qvel, p._qacc, p._act, p._ctrl, p._qfrc
-    a1, b1, a2, b2 = p._curves
-    u_lead, u_lag, u_mth, u_tth = p._u_lead, p._u_lag, p._u_main_thrust, p._u_tail_thrust
-    inv_lm, inv_lt, kgy = p._inv_lm, p._inv_lt, p._kgy
-    qy, qp, vy, vp = p._qyaw, p._qpitch, p._vyaw, p._vpitch
-    a_lag, g_lead, g_lag = p._a_lag, p._g_lead, p._g_lag
-    d_yaw, d_pitch = p._d_yaw, p._d_pitch
-    tau1, tau2, yaw_acc = p._tau1, p._tau2, p._yaw_acc
+    qpos, qvel, qacc, act, ctrl, qfrc = L.qpos, L.qvel, L.qacc, L.act, L.ctrl, L.qfrc
+    u_lead, u_lag, u_mth, u_tth = L.u_lead, L.u_lag, L.u_main_thrust, L.u_tail_thrust
+    qy, qp, vy, vp = L.qyaw, L.qpitch, L.vyaw, L.vpitch
+    tau1, tau2, yaw_acc, d_yaw, d_pitch, seen = p.hot_state
     half = 0.5 * dt
-    step, cos, isfinite = mujoco.mj_step, math.cos, math.isfinite
+    step, isfinite, inputs = mujoco.mj_step, math.isfinite, mujoco_inputs.inputs
     warnings = mujoco_plant._WARNINGS
     fail = (PlantFailure, ArithmeticError, ValueError)
-    seen = p._seen
     yaw_ref, pitch_ref = ref_yaw.constant, ref_pitch.constant  # a set-point held from t = 0: no call per step
 
     for n in range(n_steps + 1):
@@ -110,10 +99,10 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
             and abs(pitch_rate) <= max_rate
         ):
             diverged = _left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
-            p._seen = (q, v)
+            seen = (q, v)
             break
         if n == n_steps:
-            p._seen = (q, v)
+            seen = (q, v)
             break
         ry, ry_d, ry_dd = ref_yaw(t) if yaw_ref is None else yaw_ref
         rp, rp_d, rp_dd = ref_pitch(t) if pitch_ref is None else pitch_ref
@@ -126,7 +115,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
         y_xd1, p_xd1 = ry, rp
         if not isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state is no longer a number
             diverged = _not_finite(t, n, v_yaw, v_pitch)
-            p._seen = (q, v)
+            seen = (q, v)
             break
         if plain:  # TorqueActuation.apply, the paper's case
             u_tail, u_main, sat_tail, sat_main = iy * v_yaw, ip * v_pitch, False, False
@@ -158,30 +147,29 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
         y_kp, y_kd, y_ki, y_E, y_ri = law_update(yc, y_kp, y_kd, y_ki, y_E, y_ri, y_e1, y_e2, y_s, y_xd1, y_sat)
         p_kp, p_kd, p_ki, p_E, p_ri = law_update(pc, p_kp, p_kd, p_ki, p_E, p_ri, p_e1, p_e2, p_s, p_xd1, p_sat)
 
-        # ---- MujocoPlant.step ----
+        # ---- MujocoPlant.step (kernels.mujoco_inputs) ----
         try:
+            a_m, a_t = (a[a_main], a[a_tail]) if rotor else (0.0, 0.0)
+            thrust_main, thrust_tail, filters, tau1_now, tau2_now, f_yaw, f_pitch = inputs(
+                S, u_tail, u_main, a_m, a_t, q[qp], v[vy], v[vp], yaw_acc, d_yaw, d_pitch, half
+            )
             if rotor:
-                m1 = _mean_moment(a[a_main], u_main, c1, c2, g1, a1, b1)
-                m2 = _mean_moment(a[a_tail], u_tail, c3, c4, g2, a2, b2)
                 ctrl[u_main_motor] = u_main
                 ctrl[u_tail_motor] = u_tail
-                ctrl[u_lead] = ctrl[u_lag] = u_main
             else:
-                m1, m2 = u_main, u_tail
-                tau1 = inverse(m1, a1, b1)
-                tau2 = inverse(m2, a2, b2)
-                ctrl[u_lead] = ctrl[u_lag] = tau1
-            ctrl[u_mth] = m1 * inv_lm
-            ctrl[u_tth] = m2 * inv_lt
-            gyro = -kgy * m1 * (v[vy] + half * yaw_acc) * cos(q[qp] + half * v[vp])
-            qfrc[vy] = d_yaw
-            qfrc[vp] = gyro + d_pitch
+                tau1, tau2 = tau1_now, tau2_now
+            ctrl[u_lead] = ctrl[u_lag] = filters
+            ctrl[u_mth] = thrust_main
+            ctrl[u_tth] = thrust_tail
+            qfrc[vy] = f_yaw
+            qfrc[vp] = f_pitch
             step(m_, d_, nstep)
             if warnings:
-                p._check_warnings()
+                p.check_warnings()
             yaw_acc = qacc[vy]
         except fail as exc:  # MuJoCo's warnings; math domain errors
             diverged = _failure(t, n, f"the plant failed at t = {t:.6g} s: {exc}")
+            seen = None
             break
         record(packed)
         if n + 1 == due:
@@ -193,8 +181,6 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     cp.kp, cp.kd, cp.ki, cp.E, cp.ref_integral, cp.lm = p_kp, p_kd, p_ki, p_E, p_ri, p_lm
     cy.e1, cy.e2, cy.s, cy.xd1 = y_e1, y_e2, y_s, y_xd1
     cp.e1, cp.e2, cp.s, cp.xd1 = p_e1, p_e2, p_s, p_xd1
-    p._tau1, p._tau2, p._yaw_acc = tau1, tau2, yaw_acc
+    p.restore(tau1, tau2, yaw_acc, seen)
     actuation.state = (m_tau, t_tau, c_tau, c_lag)
-    if diverged is not None and diverged["reason"].startswith("the plant failed"):
-        p._seen = None
     return diverged

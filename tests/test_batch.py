@@ -259,6 +259,10 @@ MUJOCO_OPTIONS = {
     },
     "diverging-at-rate-0.3": {"run": {"max_abs_rate": 0.3}},
     "diverging-gains": OPTIONS["diverging-gains"],
+    "smooth-friction": {"plant": {"friction": "smooth", "friction_velocity": 0.01}},
+    "lab-sensors+delay": CONDITION_OPTIONS["lab-sensors+delay"],
+    "levant+noise": CONDITION_OPTIONS["levant+noise"],
+    "disturbances+waveforms": {**CONDITION_OPTIONS["disturbances"], **CONDITION_OPTIONS["sine+triangle"]},
 }
 
 
@@ -276,7 +280,9 @@ def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation
         assert any(lane.diverged for lane in batch)
     if name == "diverging-gains" and actuation == "rotor":
         assert any("output is not finite" in lane.diverged["reason"] for lane in batch if lane.diverged)
-    assert not mujoco_batchable(load("paper", [{"plant": {"friction": "smooth"}}]))
+    assert not mujoco_batchable(
+        load("paper", [{"plant": {"kind": "mujoco", "model": "rotondo2013", "actuation": "rotor"}}])
+    )
 
 
 @pytest.mark.parametrize("actuation", ["torque", "rotor"])

@@ -59,6 +59,8 @@ def test_every_variant_of_the_law_gives_the_same_arrays(kind, actuation):
     "sets",
     [
         ['plant.friction="none"'],
+        ['plant.friction="smooth"', "plant.friction_velocity=0.01"],
+        ['plant.actuation="rotor"', 'plant.friction="smooth"'],
         ['plant.integrator="Euler"'],
         ['plant.integrator="implicitfast"'],
         ["reference.yaw.prefilter=3.0", "reference.pitch.steps=[[0.7, 0.1]]"],
@@ -152,5 +154,5 @@ def test_the_fused_loop_runs_only_where_it_is_a_copy_of_the_readable_one():
     assert fused_for('plant.actuation="rotor"', "controller.cross_reaction_feedforward=true")
     assert fused_for("controller.gravity_feedforward=true")
     assert not fused_for('plant.kind="analytic"')
-    assert not fused_for('plant.friction="smooth"')
+    assert fused_for('plant.friction="smooth"')  # MuJoCo's per-step inputs' kernel has it
     assert not fused_for('controller.kind="pid"')

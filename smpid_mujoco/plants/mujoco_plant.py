@@ -34,10 +34,11 @@ truth test of a list per step.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import mujoco
 
-from ..kernels.rotor import inverse_moment_curve
+from ..kernels import mujoco_inputs
 from ..model import compile_model
 from ..params import TRMSParams
 from ..rotor import cross_reaction_split
@@ -129,7 +130,7 @@ class MujocoPlant:
         self._qpos, self._qvel, self._qacc = d.qpos, d.qvel, memoryview(d.qacc)
         self._ctrl, self._act, self._qfrc = memoryview(d.ctrl), memoryview(d.act), memoryview(d.qfrc_applied)
         self._smooth = friction == "smooth"
-        self._nstep_for: dict[float, tuple[int, float, float, float, float]] = {}
+        self._nstep_for: dict[float, tuple[int, tuple[float, ...]]] = {}
         self._tau1 = self._tau2 = 0.0  # torque mode: rotor values implied by the last command
         self._d_yaw = self._d_pitch = 0.0  # external moments (disturb), through qfrc_applied
         self.reset(InitialState())
@@ -159,45 +160,35 @@ class MujocoPlant:
 
     def step(self, u_tail: float, u_main: float, dt: float) -> None:
         # The hot path: cached array views (each MjData attribute access builds a new one),
-        # Python floats, no allocation beyond a few small lists.
+        # Python floats, no allocation beyond a few small lists; the inputs are kernels/mujoco_inputs.py's.
         c = self._nstep_for.get(dt)
         if c is None:
-            c = self._nstep_for[dt] = self._step_constants(dt)
-        ctrl = self._ctrl
-        a1, b1, a2, b2 = self._curves
-        if self._rotor_mode:
-            act = self._act.tolist()
-            m1 = _mean_moment(act[self._a_main], u_main, c[1], c[2], self._g1, a1, b1)
-            m2 = _mean_moment(act[self._a_tail], u_tail, c[3], c[4], self._g2, a2, b2)
-            ctrl[self._u_main_motor] = u_main
-            ctrl[self._u_tail_motor] = u_tail
-            ctrl[self._u_lead] = ctrl[self._u_lag] = u_main
-        else:
-            m1, m2 = u_main, u_tail
-            # rotor values that give the commanded moments (rotor.inverse_moment_curve)
-            self._tau1 = tau1 = inverse_moment_curve(m1, a1, b1)
-            self._tau2 = inverse_moment_curve(m2, a2, b2)
-            ctrl[self._u_lead] = ctrl[self._u_lag] = tau1
-        ctrl[self._u_main_thrust] = m1 * self._inv_lm
-        ctrl[self._u_tail_thrust] = m2 * self._inv_lt
+            c = self._nstep_for[dt] = self.step_row(dt)
+        nstep, S = c
         seen = self._seen
         q, v = seen if seen is not None else (self._qpos.tolist(), self._qvel.tolist())
         vyaw, vpitch = self._vyaw, self._vpitch
-        # The gyroscopic moment, held over the step, is taken at mid-step (extrapolated with
-        # the last acceleration): its error is O(dt^2) instead of the O(dt) of the start value.
-        half = 0.5 * dt
-        pitch = q[self._qpitch] + half * v[vpitch]
-        yaw_rate = v[vyaw] + half * self._yaw_acc
-        gyro = -self._kgy * m1 * yaw_rate * math.cos(pitch)
-        qfrc = self._qfrc
-        if self._smooth:
-            p, vs = self.params, self.friction_velocity
-            gyro -= p.B2_pitch * math.tanh(v[vpitch] / vs)
-            qfrc[vyaw] = -p.B2_yaw * math.tanh(v[vyaw] / vs) + self._d_yaw
+        act_main = act_tail = 0.0  # the motors' states: rotor actuation only
+        if self._rotor_mode:
+            act = self._act.tolist()
+            act_main, act_tail = act[self._a_main], act[self._a_tail]
+        thrust_main, thrust_tail, filters, tau1, tau2, f_yaw, f_pitch = mujoco_inputs.inputs(
+            S, u_tail, u_main, act_main, act_tail, q[self._qpitch], v[vyaw], v[vpitch], self._yaw_acc,
+            self._d_yaw, self._d_pitch, 0.5 * dt,
+        )  # fmt: skip
+        ctrl = self._ctrl
+        if self._rotor_mode:
+            ctrl[self._u_main_motor] = u_main
+            ctrl[self._u_tail_motor] = u_tail
         else:
-            qfrc[vyaw] = self._d_yaw
-        qfrc[vpitch] = gyro + self._d_pitch
-        mujoco.mj_step(self.model, self.data, c[0])
+            self._tau1, self._tau2 = tau1, tau2
+        ctrl[self._u_lead] = ctrl[self._u_lag] = filters
+        ctrl[self._u_main_thrust] = thrust_main
+        ctrl[self._u_tail_thrust] = thrust_tail
+        qfrc = self._qfrc
+        qfrc[vyaw] = f_yaw
+        qfrc[vpitch] = f_pitch
+        mujoco.mj_step(self.model, self.data, nstep)
         self._seen = None  # a new state
         if _WARNINGS:
             self._check_warnings()
@@ -216,17 +207,45 @@ class MujocoPlant:
         _WARNINGS.clear()
         raise PlantFailure(f"MuJoCo: {text} ({', '.join(names)})")
 
-    def _step_constants(self, dt: float) -> tuple[int, float, float, float, float]:
-        """Substeps and the motor decays over half and all of a step of length dt."""
+    def step_row(self, dt: float) -> tuple[int, tuple[float, ...]]:
+        """(substeps, kernels.mujoco_inputs.STEP row) for control steps of length dt: the curves, gains and
+        lever arms, the motors' decays over half and all of a step, the smooth friction's terms."""
         p = self.params
         t1, t2 = p.main_motor_lag, p.tail_motor_lag
-        return (
-            substeps(dt, self.physics_step),
-            math.exp(-0.5 * dt / t1),
-            math.exp(-dt / t1),
-            math.exp(-0.5 * dt / t2),
-            math.exp(-dt / t2),
-        )
+        values = dict(
+            rotor=float(self._rotor_mode), a1=p.a1, b1=p.b1, a2=p.a2, b2=p.b2, g1=self._g1, g2=self._g2,
+            inv_lm=self._inv_lm, inv_lt=self._inv_lt, kgy=self._kgy, main_half=math.exp(-0.5 * dt / t1),
+            main_full=math.exp(-dt / t1), tail_half=math.exp(-0.5 * dt / t2), tail_full=math.exp(-dt / t2),
+            smooth=float(self._smooth), B2_pitch=p.B2_pitch, B2_yaw=p.B2_yaw, vs=self.friction_velocity,
+        )  # fmt: skip
+        return substeps(dt, self.physics_step), tuple(float(values[k]) for k in mujoco_inputs.STEP)
+
+    @property
+    def layout(self) -> MujocoLayout:
+        """Where this plant's quantities sit in its MjData (what a fast path needs; the views are MjData's)."""
+        return MujocoLayout(
+            qyaw=self._qyaw, qpitch=self._qpitch, vyaw=self._vyaw, vpitch=self._vpitch, a_main=self._a_main,
+            a_tail=self._a_tail, a_lead=self._a_lead, a_lag=self._a_lag, u_main_thrust=self._u_main_thrust,
+            u_tail_thrust=self._u_tail_thrust, u_main_motor=self._u_main_motor, u_tail_motor=self._u_tail_motor,
+            u_lead=self._u_lead, u_lag=self._u_lag, g_lead=self._g_lead, g_lag=self._g_lag, g1=self._g1,
+            g2=self._g2, rotor=self._rotor_mode, qpos=self._qpos, qvel=self._qvel, qacc=self._qacc,
+            act=self._act, ctrl=self._ctrl, qfrc=self._qfrc,
+        )  # fmt: skip
+
+    @property
+    def hot_state(self) -> tuple:
+        """(tau1, tau2, yaw acceleration, external yaw and pitch moments, the state as last read): what
+        ``step`` carries between calls — the fused loop takes it over and gives it back (restore)."""
+        return self._tau1, self._tau2, self._yaw_acc, self._d_yaw, self._d_pitch, self._seen
+
+    def restore(self, tau1: float, tau2: float, yaw_acc: float, seen) -> None:
+        """The state ``step`` carries, as a fast path that stepped this plant left it."""
+        self._tau1, self._tau2, self._yaw_acc, self._seen = tau1, tau2, yaw_acc, seen
+
+    def check_warnings(self) -> None:
+        """PlantFailure if MuJoCo warned in this plant's MjData (a fast path's check after its mj_step)."""
+        if _WARNINGS:
+            self._check_warnings()
 
     def observe(self) -> tuple[float, float, float, float]:
         seen = self._seen
@@ -264,9 +283,32 @@ class MujocoPlant:
         }
 
 
-def _mean_moment(act0: float, u: float, half: float, full: float, gain: float, a: float, b: float) -> float:
-    """Mean over a step of M(gain*act(t)), act(t) = u + (act0 - u)*decay(t), by Simpson's rule."""
-    t0 = gain * act0
-    th = gain * (u + (act0 - u) * half)
-    t1 = gain * (u + (act0 - u) * full)
-    return ((a * abs(t0) + b) * t0 + 4.0 * (a * abs(th) + b) * th + (a * abs(t1) + b) * t1) / 6.0
+@dataclass(frozen=True)
+class MujocoLayout:
+    """A MujocoPlant's indices, constants and MjData views (MujocoPlant.layout)."""
+
+    qyaw: int
+    qpitch: int
+    vyaw: int
+    vpitch: int
+    a_main: int
+    a_tail: int
+    a_lead: int
+    a_lag: int
+    u_main_thrust: int
+    u_tail_thrust: int
+    u_main_motor: int
+    u_tail_motor: int
+    u_lead: int
+    u_lag: int
+    g_lead: float
+    g_lag: float
+    g1: float
+    g2: float
+    rotor: bool
+    qpos: object
+    qvel: object
+    qacc: object
+    act: object
+    ctrl: object
+    qfrc: object
