@@ -15,11 +15,9 @@ rows with ``trajectory.diverged`` saying when and why. Loading a scenario and
 running the analytic or second-order plant never import mujoco: names are
 imported on first use.
 
-Layers, each depending only on those above it: schema (the scenario's
-dataclasses) and params -> rotor -> plants; controller and reference stand
-alone; actuation turns controller outputs into plant inputs; simulate builds
-the plant and runs the loop; trajectory and metrics hold and judge the result;
-outputs write files; scenarios, compare, recording and cli sit on top.
+Layers (docs/architecture.md; tests/test_architecture.py enforces them): foundation, kernels (the
+arithmetic, written once), models, plants, control, engines, applications — each importing only from its
+own layer and those below.
 """
 
 from importlib import import_module
@@ -35,7 +33,7 @@ _API = {
     "load_scenario": ("scenarios", "load_scenario"),
     "simulate": ("loop", "simulate"),
     "metrics": ("summary", "summary"),
-    "compile_model": ("model", "compile_model"),
+    "compile_model": ("plants", "compile_model"),
     "Scenario": ("schema", "Scenario"),
     "Trajectory": ("trajectory", "Trajectory"),
     "InputSequence": ("inputs", "InputSequence"),

@@ -25,6 +25,9 @@ import mujoco
 
 from .actuation import RotorActuation, TorqueActuation
 from .controller import SlidingModePID
+from .divergence import failure as _failure
+from .divergence import left_bounds as _left_bounds
+from .divergence import not_finite as _not_finite
 from .kernels import law, mujoco_inputs
 from .kernels.actuation import actuate
 from .plants import mujoco_plant
@@ -47,8 +50,6 @@ def fused_loop(plant, policy):
 
 def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     """loop._loop for the fused case (module docstring): the same rows, the same divergence records."""
-    from .loop import _failure, _left_bounds, _not_finite
-
     dt = run.control_period
     max_angle, max_rate = run.max_abs_angle, run.max_abs_rate
     record, pack = rows.buffer.extend, rows.pack

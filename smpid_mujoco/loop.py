@@ -29,47 +29,16 @@ from . import __version__
 from .actuation import make_actuation
 from .config import from_dict, to_dict
 from .controller import make_axis_controller
+from .divergence import failure as _failure
+from .divergence import left_bounds as _left_bounds
+from .divergence import not_finite as _not_finite
 from .errors import InputError
 from .inputs import InputSequence, read_inputs
-from .plants import AnalyticPlant, Plant, PlantFailure, SecondOrderPlant
+from .plants import Plant, PlantFailure, make_plant  # noqa: F401 - make_plant: loop's name for it too
 from .reference import AxisReference
 from .rows import Rows
 from .schema import INPUT_UNITS, Scenario
 from .trajectory import POLICY_COLUMNS, Trajectory, column_names, column_units
-
-
-def make_plant(scenario: Scenario) -> Plant:
-    """The plant that ``scenario.plant`` names, built from the scenario's parameter set."""
-    pc, run = scenario.plant, scenario.run
-    if pc.model != "standard":  # an identified model: its analytic or its MuJoCo form (Scenario.check)
-        if pc.kind == "mujoco":
-            from .plants.mujoco_models import MUJOCO_FORMS
-
-            return MUJOCO_FORMS[pc.model](scenario.params, run.physics_step)
-        from .plants.model_plant import ModelPlant
-        from .trms import MODELS
-
-        return ModelPlant(MODELS[pc.model], scenario.params, run.physics_step)
-    trms = dict(
-        params=scenario.params,
-        actuation=pc.actuation,
-        physics_step=run.physics_step,
-        friction=pc.friction,
-        friction_velocity=pc.friction_velocity,
-    )
-    if pc.kind == "analytic":
-        return AnalyticPlant(**trms)
-    if pc.kind == "mujoco":
-        from .plants.mujoco_plant import MujocoPlant  # imports mujoco only when it is asked for
-
-        return MujocoPlant(**trms, integrator=pc.integrator)
-    if pc.kind == "rigid":
-        from .plants.rigid import RigidBodyPlant
-
-        return RigidBodyPlant(**trms, terms=scenario.rigid)
-    if pc.kind == "second-order":
-        return SecondOrderPlant(scenario.second_order, run.physics_step)
-    raise ValueError(f"unknown plant kind {pc.kind!r}")
 
 
 class ClosedLoop:
@@ -159,20 +128,6 @@ class Replay:
         return (u_tail, u_main) + self._nan + (0.0, 0.0)
 
 
-def _bound_violation(run, yaw, pitch, yaw_rate, pitch_rate) -> str:
-    for name, v, lim, field in (
-        ("yaw", yaw, run.max_abs_angle, "run.max_abs_angle"),
-        ("pitch", pitch, run.max_abs_angle, "run.max_abs_angle"),
-        ("yaw_rate", yaw_rate, run.max_abs_rate, "run.max_abs_rate"),
-        ("pitch_rate", pitch_rate, run.max_abs_rate, "run.max_abs_rate"),
-    ):
-        if not math.isfinite(v):
-            return f"{name} is {v}"
-        if abs(v) > lim:
-            return f"|{name}| = {abs(v):.6g} exceeds {field} = {lim:g}"
-    return "the state left its bounds"
-
-
 class Recorder(Protocol):
     """What the loop knows of a recorder (smpid_mujoco.recording.RerunRecorder is one)."""
 
@@ -226,21 +181,6 @@ def _conditions(scenario: Scenario, yaw0: float, pitch0: float, closed_loop: boo
         else None
     )
     return sensors, delay, disturbance
-
-
-def _failure(t: float, n: int, reason: str, state=None) -> dict:
-    return {"time": t, "step": n, "reason": reason, "state": state}
-
-
-def _not_finite(t: float, n: int, v_yaw: float, v_pitch: float) -> dict:
-    """The divergence record of a controller whose output (and so its state) is no longer a number."""
-    return _failure(t, n, f"the controller's output is not finite at t = {t:.6g} s (yaw {v_yaw}, pitch {v_pitch})")
-
-
-def _left_bounds(run, t: float, n: int, yaw: float, pitch: float, yaw_rate: float, pitch_rate: float) -> dict:
-    """The divergence record of a state that left the run's bounds at step n (every loop's, and each lane's)."""
-    state = dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), (yaw, pitch, yaw_rate, pitch_rate)))
-    return _failure(t, n, _bound_violation(run, yaw, pitch, yaw_rate, pitch_rate), state)
 
 
 def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):

@@ -115,34 +115,14 @@ def place_rotors(spec: mujoco.MjSpec, l_m: float, l_t: float) -> None:
         spec.site(f"{prefix}rotor").pos = [x, 0.0, 0.0]
 
 
-def compile_model(params=None, **kwargs) -> mujoco.MjModel:
-    """The compiled MuJoCo model of the TRMS for ``params`` (default: the standard parameter set).
-
-    ``params``: a TRMSParams (keyword arguments are those of :func:`build_spec`), an identified model's
-    parameter set (its MuJoCo form, plants.mujoco_models), or a Scenario (the MuJoCo plant's model of its
-    parameters and plant options). A parameter set MuJoCo refuses is an InputError naming ``params``
-    (TRMSParams.check rules out every case known); anything else is an InputError too.
-    """
-    from .schema import Scenario
-
-    if isinstance(params, Scenario):
-        from .config import override
-        from .loop import make_plant
-
-        if kwargs:
-            raise InputError("compile_model", "a Scenario carries its own plant options: give no keyword arguments")
-        return make_plant(override(params, {"plant": {"kind": "mujoco"}})).model
+def compile_model(params: TRMSParams | None = None, **kwargs) -> mujoco.MjModel:
+    """The compiled MuJoCo model of the standard TRMS for ``params`` (default: the standard parameter set;
+    keyword arguments: those of :func:`build_spec`). A parameter set MuJoCo refuses is an InputError naming
+    ``params``. ``smpid_mujoco.compile_model`` (plants.compile_model) takes scenarios and identified models
+    too."""
     if params is not None and not isinstance(params, TRMSParams):
-        from .plants.mujoco_models import MUJOCO_FORMS
-        from .trms import MODELS
-
-        for name, form in MUJOCO_FORMS.items():
-            if isinstance(params, MODELS[name].params_class):
-                return form(params, kwargs.get("timestep", 1e-3)).model
-        raise InputError(
-            "params",
-            f"must be a TRMSParams, an identified model's parameter set or a Scenario; got {type(params).__name__}",
-        )
+        raise InputError("params", f"must be a TRMSParams; got {type(params).__name__} (smpid_mujoco.compile_model "
+                         "takes scenarios and identified models' parameter sets)")  # fmt: skip
     spec = build_spec(params if params is not None else TRMSParams(), **kwargs)
     try:
         return spec.compile()
