@@ -232,7 +232,8 @@ def test_mujoco_smooth_coulomb_friction_decelerates_at_b2_over_i(axis):
 
 # ---- one definition of each formula: the hot-path copies are pinned to rotor.py ----
 def test_the_inlined_moment_curves_and_inverses_equal_rotor_py():
-    from smpid_mujoco.plants.mujoco_plant import MujocoPlant, _mean_moment
+    from smpid_mujoco.kernels.mujoco_inputs import mean_moment as _mean_moment
+    from smpid_mujoco.plants.mujoco_plant import MujocoPlant
 
     plant = AnalyticPlant(P, "rotor", DT)
     for tau in (-3.0, -0.4, 0.0, 1e-9, 0.7, 2.5):
@@ -243,7 +244,8 @@ def test_the_inlined_moment_curves_and_inverses_equal_rotor_py():
     m = MujocoPlant(P, "torque", DT)
     for m_tail, m_main in ((0.01, 0.3), (-0.2, -0.05), (0.0, 0.0)):
         m.step(m_tail, m_main, DT)
-        assert (m._tau2, m._tau1) == (tail_rotor_for_moment(P, m_tail), main_rotor_for_moment(P, m_main))
+        tau2, tau1, _ = m.internal()
+        assert (tau2, tau1) == (tail_rotor_for_moment(P, m_tail), main_rotor_for_moment(P, m_main))
 
 
 def test_on_mujoco_the_feed_forwards_leave_only_the_tail_levers_cos_pitch():
