@@ -28,22 +28,39 @@ def two_sided(forward, reverse, w):
     return forward * w * w if w >= 0.0 else -reverse * w * w
 
 
+def rotor_rates(K, w_h, w_v, u_tail, u_main):
+    """The rotor ODEs (they do not depend on the body): (w_h', w_v', the main shaft's torque)."""
+    main_torque = K[MAIN_TORQUE_IN] * u_main - K[MAIN_TORQUE_LOSS] * w_v - two_sided(K[K_TVP], K[K_TVN], w_v)
+    dw_h = K[TAIL_IN] * u_tail - K[TAIL_LOSS] * w_h - two_sided(K[K_THP], K[K_THN], w_h) / K[J_TR]
+    return dw_h, main_torque / K[J_MR], main_torque
+
+
+def cable_moments(K, th_h, th_v):
+    """(f3, f6): the yaw cable's piecewise-linear moment and the pitch-dependent yaw moment."""
+    f3 = (K[K_CHP] if th_h >= 0.0 else K[K_CHN]) * th_h
+    rest = K[REST]
+    d = th_v - rest
+    return f3, (K[K_CVP] if th_v >= rest else K[K_CVN]) * d * d
+
+
+def coupling(K, w_v, W_v, c, s):
+    """k_m w_v sin W_v (K_D cos^2 - K_E sin^2 - K_F - 2 K_E cos^2): the main rotor's spin coupling on yaw
+    (over J_h^2 in the yaw acceleration)."""
+    kd, ke, kf = K[KD], K[KE], K[KF]
+    return K[K_M] * w_v * s * W_v * (kd * c * c - ke * s * s - kf - 2.0 * ke * c * c)
+
+
 def derivatives(K, x, u_tail, u_main, q_yaw, q_pitch):
     """x' at state x, voltages u_tail, u_main [V] and external axis moments q_yaw, q_pitch [N*m]."""
     w_h, W_h, th_h, w_v, W_v, th_v = x
     c, s = math.cos(th_v), math.sin(th_v)
-    kd, ke, kf = K[KD], K[KE], K[KF]
-    j_h = kd * c * c + ke * s * s + kf
+    j_h = K[KD] * c * c + K[KE] * s * s + K[KF]
     f2, f5 = two_sided(K[K_FHP], K[K_FHN], w_h), two_sided(K[K_FVP], K[K_FVN], w_v)
-    f3 = (K[K_CHP] if th_h >= 0.0 else K[K_CHN]) * th_h
-    rest = K[REST]
-    d = th_v - rest
-    f6 = (K[K_CVP] if th_v >= rest else K[K_CVN]) * d * d
-    main_torque = K[MAIN_TORQUE_IN] * u_main - K[MAIN_TORQUE_LOSS] * w_v - two_sided(K[K_TVP], K[K_TVN], w_v)
-    dw_h = K[TAIL_IN] * u_tail - K[TAIL_LOSS] * w_h - two_sided(K[K_THP], K[K_THN], w_h) / K[J_TR]
+    f3, f6 = cable_moments(K, th_h, th_v)
+    dw_h, dw_v, main_torque = rotor_rates(K, w_h, w_v, u_tail, u_main)
     dW_h = (
         (K[L_T] * f2 * c - K[K_OH] * W_h - f3 + f6 + q_yaw) / j_h
-        + K[K_M] * w_v * s * W_v * (kd * c * c - ke * s * s - kf - 2.0 * ke * c * c) / (j_h * j_h)
+        + coupling(K, w_v, W_v, c, s) / (j_h * j_h)
         + K[K_M] * c * main_torque / (K[J_MR] * j_h)
     )
     dW_v = (
@@ -54,7 +71,7 @@ def derivatives(K, x, u_tail, u_main, q_yaw, q_pitch):
         - W_h * W_h * K[KH] * s * c
         + q_pitch
     ) / K[JV]
-    return dw_h, dW_h, W_h, main_torque / K[J_MR], dW_v, W_v
+    return dw_h, dW_h, W_h, dw_v, dW_v, W_v
 
 
 def speed_for_thrust(thrust, forward, reverse):

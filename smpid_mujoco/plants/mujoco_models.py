@@ -56,12 +56,12 @@ import mujoco
 import numpy as np
 
 from ..errors import InputError
-from ..kernels.rotondo2013 import two_sided as _two_sided
+from ..kernels import rotondo2013 as kernel
 from ..model import machine_spec, place_rotors
 from ..schema import INPUT_UNITS, InitialState
-from ..trms.rotondo2013 import Rotondo2013Params, thrusts
+from ..trms.rotondo2013 import Rotondo2013Params, constants, thrusts
 from ..trms.tastemirov2017 import TASTEMIROV2017, Tastemirov2017Params
-from .base import PlantFailure, substeps
+from .base import PlantFailure, rk4_step, substeps
 from .mujoco_plant import _WARNINGS, _capture_mujoco_warnings
 
 
@@ -159,9 +159,7 @@ class RotondoMujocoPlant(_IdentifiedMujocoPlant):
         self._q = (int(yaw.qposadr[0]), int(pitch.qposadr[0]))
         self._v = (int(yaw.dofadr[0]), int(pitch.dofadr[0]))
         self._thrust = (m.actuator("tail_thrust").id, m.actuator("main_thrust").id)
-        ka, ra = p.k_a, p.R_a
-        self._tail = (ka * p.k_1 / (p.J_tr * ra), p.B_tr / p.J_tr + ka * ka / (p.J_tr * ra), p.J_tr)
-        self._main_torque = (ka * p.k_2 / ra, p.B_mr + ka * ka / ra)
+        self._K = constants(p)  # kernels/rotondo2013.py's constants: the model's own equations
         self.reset(InitialState())
 
     def reset(self, initial: InitialState) -> None:
@@ -174,46 +172,28 @@ class RotondoMujocoPlant(_IdentifiedMujocoPlant):
         mujoco.mj_forward(m, d)
         self._check()
 
-    def _rotor_rates(self, w, u_tail: float, u_main: float) -> tuple[float, float, float]:
-        """(w_h', w_v', main shaft torque) of the rotor ODEs (they do not depend on the body)."""
-        p = self.params
-        tail_in, tail_loss, j_tr = self._tail
-        drive, loss = self._main_torque
-        torque = drive * u_main - loss * w[1] - _two_sided(p.k_tvp, p.k_tvn, w[1])
-        return tail_in * u_tail - tail_loss * w[0] - _two_sided(p.k_thp, p.k_thn, w[0]) / j_tr, torque / p.J_mr, torque
-
-    def _rk4(self, w, u_tail: float, u_main: float, h: float) -> list[float]:
-        def f(x):
-            a, b, _ = self._rotor_rates(x, u_tail, u_main)
-            return a, b
-
-        k1 = f(w)
-        k2 = f([w[i] + 0.5 * h * k1[i] for i in range(2)])
-        k3 = f([w[i] + 0.5 * h * k2[i] for i in range(2)])
-        k4 = f([w[i] + h * k3[i] for i in range(2)])
-        return [w[i] + h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]) for i in range(2)]
+    def _rotor_rates(self, w) -> tuple[float, float]:
+        return kernel.rotor_rates(self._K, w[0], w[1], self._u[0], self._u[1])[:2]
 
     def step(self, u_tail: float, u_main: float, dt: float) -> None:
-        p, m, d = self.params, self.model, self.data
+        p, m, d, K = self.params, self.model, self.data, self._K
         (qy, qp), (vy, vp) = self._q, self._v
         h = self.physics_step
+        self._u = (u_tail, u_main)
         for _ in range(substeps(dt, h)):
             w0 = self._w
-            w_mid = self._rk4(w0, u_tail, u_main, 0.5 * h)
-            w1 = self._rk4(w_mid, u_tail, u_main, 0.5 * h)
+            w_mid = rk4_step(self._rotor_rates, w0, 0.5 * h)
+            w1 = rk4_step(self._rotor_rates, w_mid, 0.5 * h)
             f0, f_mid, f1 = thrusts(p, *w0), thrusts(p, *w_mid), thrusts(p, *w1)
             tail_thrust = (f0[0] + 4 * f_mid[0] + f1[0]) / 6.0
             main_thrust = (f0[1] + 4 * f_mid[1] + f1[1]) / 6.0
             th_h, th_v = float(d.qpos[qy]), float(d.qpos[qp])
             W_h, W_v = float(d.qvel[vy]), float(d.qvel[vp])
             c, s = math.cos(th_v), math.sin(th_v)
-            j_h = p.J_h(th_v)
-            f3 = (p.k_chp if th_h >= 0.0 else p.k_chn) * th_h
-            dev = th_v - self.rest
-            f6 = (p.k_cvp if th_v >= self.rest else p.k_cvn) * dev * dev
-            _, _, torque = self._rotor_rates(w_mid, u_tail, u_main)
-            w_v = w_mid[1]
-            coupling = p.k_m * w_v * s * W_v * (p.K_D * c * c - p.K_E * s * s - p.K_F - 2.0 * p.K_E * c * c) / j_h
+            j_h = kernel.yaw_inertia(K, th_v)
+            f3, f6 = kernel.cable_moments(K, th_h, th_v)
+            torque = kernel.rotor_rates(K, w_mid[0], w_mid[1], u_tail, u_main)[2]
+            coupling = kernel.coupling(K, w_mid[1], W_v, c, s) / j_h
             d.qfrc_applied[vy] = -f3 + f6 + coupling + p.k_m * c * torque / p.J_mr + self._d[0]
             d.qfrc_applied[vp] = p.k_g * W_h * main_thrust * c + self._d[1]
             d.ctrl[self._thrust[0]] = tail_thrust
