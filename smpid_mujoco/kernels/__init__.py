@@ -17,13 +17,15 @@ import types
 _COMPILED: dict = {}
 
 
-def jit(f):
+def jit(f, inline: bool = False):
     """``f`` compiled by numba (``njit(cache=True)``: compiled once, cached on disk) where numba is
     installed, else ``f`` itself. The kernels ``f`` calls are compiled with it: ``f`` is compiled as a
     copy whose globals name their compiled forms (a kernel module it reads functions of, as
     ``rotondo2013.derivatives``, by a copy of the module holding them), so the modules keep their plain
     functions for the serial code. numba compiles without fast-math, so every operation rounds as CPython's
-    does and the compiled function equals the plain one bit for bit (tests/test_kernels.py)."""
+    does and the compiled function equals the plain one bit for bit (tests/test_kernels.py). ``inline``:
+    numba inlines it into its callers' code (measured: the standard model's RK4 step inlined into the lane
+    loop makes the lanes 15 % faster; elsewhere it only lengthens the compilation)."""
     try:
         from numba import njit
     except ImportError:
@@ -39,7 +41,7 @@ def jit(f):
                 names[name] = _compiled_module(callee)
         clone = types.FunctionType(f.__code__, names, f.__name__, f.__defaults__, f.__closure__)
         clone.__module__, clone.__qualname__, clone.__doc__ = f.__module__, f.__qualname__, f.__doc__
-        _COMPILED[f] = njit(cache=True)(clone)
+        _COMPILED[f] = njit(cache=True, inline="always" if inline else "never")(clone)
     return _COMPILED[f]
 
 
