@@ -350,7 +350,9 @@ def _step_live(batch, nstep: int, alive, again, clock) -> None:
     alive &= ~again
 
 
-def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str = "auto") -> list[Trajectory]:
+def run_mujoco_batch(
+    scenarios: list[Scenario], nthread: int = 0, *, kernel: str = "auto", inputs=None
+) -> list[Trajectory]:
     """MuJoCo lanes in lockstep: the law and actuation of each lane (batch_kernel.mujoco_controls), every
     lane's MjData stepped by one ``mujoco.batch.Batch`` call per control step (``nthread`` threads, 0: all
     cores), each on its own compiled model (:func:`_lane_models`: lanes differ in parameters). Each step does
@@ -361,9 +363,12 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     delay as in the analytic lanes.
     A lane in which MuJoCo warns (it resets that MjData) is run again serially, from the start.
     ``kernel``: "auto" (the controls compiled where numba is installed: one call per step), "numba", or
-    "python" (the same functions uncompiled)."""
+    "python" (the same functions uncompiled). ``inputs``: open loop (``simulate(s, inputs=...)`` of each
+    lane): an InputSequence for every lane, or one per lane, checked as simulate checks them (InputError)."""
     from mujoco.batch import Batch
 
+    from .inputs import InputSequence
+    from .loop import validate
     from .plants import mujoco_plant
 
     if not scenarios:
@@ -372,6 +377,15 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     first, plants, policies = _lanes_of(scenarios, lambda s: mujoco_batchable(s, kernel), "run_mujoco_batch")
     n_steps, dt, _, _, _, _ = first
     n = len(scenarios)
+    sequences = None if inputs is None else ([inputs] * n if isinstance(inputs, InputSequence) else list(inputs))
+    u_in = np.zeros((n, 2, 1))
+    if sequences is not None:
+        held = {}  # loop.Replay's inputs at each control step, once per distinct sequence
+        for s, seq in zip(scenarios, sequences):
+            validate(s, seq)
+            if id(seq) not in held:
+                held[id(seq)] = np.array([seq.at(k * dt) for k in range(n_steps)], dtype=float).T.reshape(2, n_steps)
+        u_in = np.stack([held[id(seq)] for seq in sequences])
     p0 = plants[0]
     layout = p0.layout  # every lane's model is compiled from one spec: the same indices
     vy = layout.vyaw
@@ -410,7 +424,7 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
         controls(
             step, 0.5 * dt, rotor, qpos, qvel, act, yaw_acc, alive, law, K, S, ix, ctrl, qfrc,
             rec, last, rows, status, at, E, xs, ref_table, times, values, held_n, referenced, dt,
-            cond, noise, dist, line, head, rate_state, conditioned,
+            cond, noise, dist, line, head, rate_state, conditioned, sequences is not None, u_in,
         )  # fmt: skip
         if step == n_steps or not alive.any():
             break
@@ -419,9 +433,13 @@ def run_mujoco_batch(scenarios: list[Scenario], nthread: int = 0, *, kernel: str
     mujoco_plant._WARNINGS.clear()  # the lanes they came from run again serially
     serial = {}
     for i in np.flatnonzero(again):
-        full = simulate(scenarios[i])
+        full = simulate(scenarios[i], inputs=None if sequences is None else sequences[i])
         serial[int(i)] = Trajectory({k: full[k] for k in _LANE_COLUMNS if k in full.arrays}, full.meta)
-    return _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial)
+    out = _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial)
+    if sequences is not None:  # open loop: no controller, no gains
+        for tr in out:
+            tr.meta["mode"] = "open-loop"
+    return out
 
 
 _LANE_COLUMNS = ("t", "yaw", "pitch", "yaw_ref", "pitch_ref", "u_tail", "u_main", "sat_tail", "sat_main")

@@ -252,7 +252,7 @@ INDICES = ("qyaw", "qpitch", "vyaw", "vpitch", "a_main", "a_tail", "u_lead", "u_
 def _mujoco_controls(
     step, half, rotor, qpos, qvel, act, yaw_acc, alive, law, K, S, ix, ctrl, qfrc, rec, last, rows, status, at,
     ext, xs, ref_table, times, values, held_n, referenced, dt, cond, noise, dist, line, head, rate_state,
-    conditioned,
+    conditioned, replay, u_in,
 ):  # fmt: skip
     """One control step of every live MuJoCo lane, everything before ``Batch.step``: the loop's bound
     check, the references, what the sensors see, the law on both axes and the actuation (ClosedLoop), the
@@ -262,7 +262,9 @@ def _mujoco_controls(
     ix: INDICES; rec, last, rows, status, at as in _lanes; ext: (lane, kernels.actuation.ROW) the actuation
     rows and xs: (lane, 10) the motors', the cross-reaction model's and the prefilters' states (updated in
     place); the references and the conditions as in _lanes, with head (lane) the delay lines' heads and
-    rate_state (lane, 2, 3) the rate estimators' states (updated in place)."""
+    rate_state (lane, 2, 3) the rate estimators' states (updated in place). ``replay``: open loop (loop.Replay),
+    u_in (lane, 2, step) the inputs held at each step (u_tail, u_main); no controller, no delay (it is the
+    controller's), the disturbances push as in closed loop."""
     qy, qp, vy, vp, a_main, a_tail = ix[0], ix[1], ix[2], ix[3], ix[4], ix[5]
     u_lead, u_lag, u_mth, u_tth, u_mm, u_tm = ix[6], ix[7], ix[8], ix[9], ix[10], ix[11]
     n_steps = rec.shape[2]
@@ -283,6 +285,21 @@ def _mujoco_controls(
             continue
         if step == n_steps:
             continue
+        c_i = cond[i]
+        if replay:  # loop.Replay: the given inputs, zero-order held
+            ut, um = u_in[i, 0, step], u_in[i, 1, step]
+            d_yaw = d_pitch = 0.0
+            if conditioned and c_i[19] != 0.0:
+                t = step * dt
+                d_yaw = _axis_moment(c_i[11], c_i[12], c_i[13], c_i[14], t, dist[i, 0, step])
+                d_pitch = _axis_moment(c_i[15], c_i[16], c_i[17], c_i[18], t, dist[i, 1, step])
+            r = rec[i]
+            r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
+            r[4, step] = r[5, step] = 0.0
+            r[6, step], r[7, step] = k[2], k[5]
+            _write_inputs(i, rotor, S, ut, um, act, a_main, a_tail, pitch, yaw_rate, pitch_rate, yaw_acc, d_yaw,
+                          d_pitch, half, ctrl, qfrc, vy, vp, u_lead, u_lag, u_mth, u_tth, u_mm, u_tm)  # fmt: skip
+            continue
         cy, cp = law[0, i], law[1, i]
         ry, ry_d, ry_dd = k[2], k[3], k[4]
         rp, rp_d, rp_dd = k[5], k[6], k[7]
@@ -297,7 +314,6 @@ def _mujoco_controls(
                 Rp, times[1, i], values[1, i], held_n[1, i], step * dt, x[7], x[8], x[9]
             )
         seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = yaw, pitch, yaw_rate, pitch_rate
-        c_i = cond[i]
         if conditioned:  # what the controller sees (conditions.Sensors.measure)
             if c_i[0] > 0.0:
                 seen_yaw = _encoder(yaw, c_i[2], c_i[0])
@@ -352,21 +368,27 @@ def _mujoco_controls(
         cy[KP], cy[KD], cy[KI], cy[E0], cy[RI] = ykp, ykd, yki, yE, yri
         pkp, pkd, pki, pE, pri = _update(cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], pe1, pe2, ps, rp, sat_main)
         cp[KP], cp[KD], cp[KI], cp[E0], cp[RI] = pkp, pkd, pki, pE, pri
-        # ---- MujocoPlant.step, up to mj_step (kernels.mujoco_inputs) ----
-        a_m, a_t = (act[i, a_main], act[i, a_tail]) if rotor else (0.0, 0.0)
-        thrust_main, thrust_tail, filters, _, _, f_yaw, f_pitch = _inputs(
-            _step_row(S[i]), ut, um, a_m, a_t, pitch, yaw_rate, pitch_rate, yaw_acc[i], d_yaw, d_pitch, half
-        )
-        c = ctrl[i]
-        if rotor:
-            c[u_mm] = um
-            c[u_tm] = ut
-        c[u_lead] = filters
-        c[u_lag] = filters
-        c[u_mth] = thrust_main
-        c[u_tth] = thrust_tail
-        qfrc[i, vy] = f_yaw
-        qfrc[i, vp] = f_pitch
+        _write_inputs(i, rotor, S, ut, um, act, a_main, a_tail, pitch, yaw_rate, pitch_rate, yaw_acc, d_yaw, d_pitch,
+                      half, ctrl, qfrc, vy, vp, u_lead, u_lag, u_mth, u_tth, u_mm, u_tm)  # fmt: skip
+
+
+def _write_inputs(i, rotor, S, ut, um, act, a_main, a_tail, pitch, yaw_rate, pitch_rate, yaw_acc, d_yaw, d_pitch,
+                  half, ctrl, qfrc, vy, vp, u_lead, u_lag, u_mth, u_tth, u_mm, u_tm):  # fmt: skip
+    """MujocoPlant.step up to mj_step for lane i (kernels.mujoco_inputs): its ``ctrl`` and ``qfrc_applied``."""
+    a_m, a_t = (act[i, a_main], act[i, a_tail]) if rotor else (0.0, 0.0)
+    thrust_main, thrust_tail, filters, _, _, f_yaw, f_pitch = _inputs(
+        _step_row(S[i]), ut, um, a_m, a_t, pitch, yaw_rate, pitch_rate, yaw_acc[i], d_yaw, d_pitch, half
+    )
+    c = ctrl[i]
+    if rotor:
+        c[u_mm] = um
+        c[u_tm] = ut
+    c[u_lead] = filters
+    c[u_lag] = filters
+    c[u_mth] = thrust_main
+    c[u_tth] = thrust_tail
+    qfrc[i, vy] = f_yaw
+    qfrc[i, vp] = f_pitch
 
 
 def _step_row(a):
@@ -383,6 +405,7 @@ COMPILED = njit is not None
 python_lanes, python_mujoco_controls = _lanes, _mujoco_controls
 if COMPILED:
     _inputs, _step_row = jit(_inputs), njit(cache=True)(_step_row)
+    _write_inputs = njit(cache=True)(_write_inputs)
     _inverse, _moment = njit(cache=True)(_inverse), njit(cache=True)(_moment)  # first: the functions below call them
     # kernels/standard.py's (their callees compiled with them); the RK4 step inlined: 15 % faster lanes
     _rk4, _torque_inputs = jit(_rk4, inline=True), jit(_torque_inputs)

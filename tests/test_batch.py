@@ -293,3 +293,31 @@ def test_compiled_mujoco_lanes_take_feedforwards_lag_compensation_and_prefilters
     scenarios = lanes(actuation, COMPILED_OPTIONS[name], n=4, kind="mujoco")
     assert all(mujoco_batchable(s) for s in scenarios)
     assert_each_lane_is_its_serial_run(run_mujoco_batch(scenarios, kernel="numba"), scenarios)
+
+
+@pytest.mark.parametrize("kernel", ["python", "numba"])
+@pytest.mark.parametrize("actuation", ["torque", "rotor"])
+def test_open_loop_mujoco_lanes_are_simulate_with_those_inputs(actuation, kernel):
+    """run_mujoco_batch(..., inputs=seq): each lane equals simulate(s, inputs=seq) (loop.Replay) bit for bit,
+    lanes differing in parameters and initial angles, a disturbance pushing one of them."""
+    from smpid_mujoco.batch import run_mujoco_batch
+    from smpid_mujoco.inputs import InputSequence
+
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    t = np.arange(0.0, 1.0, 0.05)
+    rng = np.random.default_rng(4)
+    scale = 0.01 if actuation == "torque" else 1.5
+    seq = InputSequence(tuple(t.tolist()), tuple((scale * rng.uniform(-1, 1, len(t))).tolist()),
+                        tuple((scale * rng.uniform(-1, 1, len(t))).tolist()), source="test")  # fmt: skip
+    scenarios = [
+        load("paper", [{"plant": {"kind": "mujoco", "actuation": actuation}, "run": {"duration": 1.0},
+                        "params": {"I2": 0.02 * (1 + 0.1 * k)}, "initial": {"yaw": 0.05 * k, "pitch": -0.03 * k},
+                        "disturbance": {"yaw": {"step_value": 0.002 * (k == 2)}}}])
+        for k in range(3)
+    ]  # fmt: skip
+    for lane, s in zip(run_mujoco_batch(scenarios, kernel=kernel, inputs=seq), scenarios, strict=True):
+        serial = simulate(s, inputs=seq)
+        assert len(lane) == len(serial) and lane.diverged == serial.diverged and lane.meta["mode"] == "open-loop"
+        for column in ("t", "yaw", "pitch", "u_tail", "u_main"):
+            np.testing.assert_array_equal(lane[column], serial[column], err_msg=column)

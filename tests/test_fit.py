@@ -278,3 +278,22 @@ def test_a_small_model_error_hidden_in_the_noise_is_caught_by_the_whiteness_test
     assert j["residual_rms"]["pitch"] < 1.3 * j["noise_rms"]["pitch"]  # the RMS alone would pass it
     assert not result.adequate and j["whiteness_p"]["pitch"] < 1e-3
     assert any(w.startswith("pitch: the residual is not white") for w in j["warnings"]), j["warnings"]
+
+
+def test_a_mujoco_fits_columns_run_as_lanes_are_its_runs_one_by_one(excitation):
+    """problem.residual_columns (the finite-difference columns mujoco.sysid asks for at once, run as open-loop
+    MuJoCo lanes in lockstep) equals problem.residual of each column bit for bit — a refused theta (I1
+    below its rule) included, as 1e3 rad everywhere — and counts every run made."""
+    from smpid_mujoco.fit import setup
+
+    exp, _ = measured(excitation, "analytic")
+    problem = setup([exp], plant="mujoco", params="I1,B1_pitch")
+    x = problem.start
+    X = np.column_stack([x, x * [1.001, 1.0, 1.0, 1.0], x * [1.0, 0.99, 1.0, 1.0], x + [0.0, 0.0, 0.01, -0.01]])
+    X = np.column_stack([X, [0.015, *x[1:]]])  # I1 below I2 + m d^2: refused
+    before = problem.simulations
+    columns = problem.residual_columns(X)
+    assert problem.simulations - before == X.shape[1] - 1  # the refused theta makes no run
+    for k in range(X.shape[1]):
+        np.testing.assert_array_equal(columns[:, k], problem.residual(X[:, k]), err_msg=f"column {k}")
+    assert np.all(columns[:, -1] == 1e3) and np.max(np.abs(columns[:, 0])) < 1.0

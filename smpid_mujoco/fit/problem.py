@@ -219,15 +219,10 @@ class Problem:
                 return float(theta[at]), float(theta[at + 1])
         return initial_guess(exp)
 
-    def predict(self, theta, exp: Experiment) -> tuple[np.ndarray, np.ndarray, dict | None]:
-        """The model's yaw and pitch at the experiment's measured times, and its divergence record if it
-        stopped early (the angles then hold their last value: a large residual, not a failure)."""
+    def run_scenario(self, theta, exp: Experiment) -> Scenario:
+        """The open-loop run that predicts ``exp`` at ``theta`` (InputError: a rule of the parameter set)."""
         yaw0, pitch0 = self.initial_of(theta, exp)
-        try:
-            s = self.with_values(theta)
-        except InputError as exc:  # a rule of the parameter set (module docstring): as far off as can be
-            nan = np.full(len(exp.t), np.nan)
-            return nan, nan, {"time": 0.0, "reason": str(exc)}
+        s = self.with_values(theta)
         dt = s.run.control_period
         changes = {
             "run": {
@@ -246,19 +241,67 @@ class Problem:
                 "cross_reaction": 0.0,
             },
         }
-        try:
-            tr = simulate(override(s, changes), inputs=exp.inputs)
-        except InputError as exc:  # a start the plant refuses (MuJoCo's compiler, a rule of the model)
-            nan = np.full(len(exp.t), np.nan)
-            return nan, nan, {"time": 0.0, "reason": str(exc)}
-        finally:
-            self.simulations += 1
-            if self.progress is not None:
-                self.progress(self.simulations)
+        return override(s, changes)
+
+    def _count(self, runs: int) -> None:
+        self.simulations += runs
+        if self.progress is not None:
+            self.progress(self.simulations)
+
+    @staticmethod
+    def _at_samples(tr, exp: Experiment) -> tuple[np.ndarray, np.ndarray, dict | None]:
         t = tr["t"]
         if len(t) == 0:
             return np.full(len(exp.t), np.nan), np.full(len(exp.t), np.nan), tr.diverged
         return np.interp(exp.t, t, tr["yaw"]), np.interp(exp.t, t, tr["pitch"]), tr.diverged
+
+    def predict(self, theta, exp: Experiment) -> tuple[np.ndarray, np.ndarray, dict | None]:
+        """The model's yaw and pitch at the experiment's measured times, and its divergence record if it
+        stopped early (the angles then hold their last value: a large residual, not a failure)."""
+        nan = np.full(len(exp.t), np.nan)
+        try:
+            s = self.run_scenario(theta, exp)
+        except InputError as exc:  # a rule of the parameter set (module docstring): as far off as can be
+            return nan, nan, {"time": 0.0, "reason": str(exc)}
+        try:
+            tr = simulate(s, inputs=exp.inputs)
+        except InputError as exc:  # a start the plant refuses (MuJoCo's compiler, a rule of the model)
+            return nan, nan, {"time": 0.0, "reason": str(exc)}
+        finally:
+            self._count(1)
+        return self._at_samples(tr, exp)
+
+    def predict_lanes(self, thetas, exp: Experiment) -> list[tuple[np.ndarray, np.ndarray, dict | None]]:
+        """:meth:`predict` of every theta at once: the runs MuJoCo's batch engine can take as open-loop lanes
+        in lockstep (batch.run_mujoco_batch, every core; the same numbers as one by one: tests), the rest one
+        by one."""
+        from ..batch import mujoco_batchable, run_mujoco_batch
+
+        out: list = [None] * len(thetas)
+        lanes = []
+        for k, theta in enumerate(thetas):
+            try:
+                s = self.run_scenario(theta, exp)
+            except InputError:
+                out[k] = self.predict(theta, exp)
+                continue
+            if mujoco_batchable(s):
+                lanes.append((k, s))
+            else:
+                out[k] = self.predict(theta, exp)
+        if len(lanes) > 1:
+            try:
+                done = run_mujoco_batch([s for _, s in lanes], inputs=exp.inputs)
+            except (InputError, ValueError):  # a lane the compiler or the checks refuse: one by one, as predict
+                done = None
+            if done is not None:
+                self._count(len(lanes))
+                for (k, _), tr in zip(lanes, done):
+                    out[k] = self._at_samples(tr, exp)
+                lanes = []
+        for k, _ in lanes:
+            out[k] = self.predict(thetas[k], exp)
+        return out
 
     def residuals(self, theta, experiments: list[Experiment] | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per experiment: (yaw residual, pitch residual) at every measured time [rad]."""
@@ -271,6 +314,16 @@ class Problem:
     def residual(self, theta) -> np.ndarray:
         r = np.concatenate([part for pair in self.residuals(theta) for part in pair])
         return np.where(np.isfinite(r), r, 1e3)  # a run that failed at once: as far off as a run can be
+
+    def residual_columns(self, X: np.ndarray) -> np.ndarray:
+        """:meth:`residual` of every column of X (one theta each), the runs of each experiment as lanes."""
+        thetas = [X[:, k] for k in range(X.shape[1])]
+        parts: list[list[np.ndarray]] = [[] for _ in thetas]
+        for exp in self.experiments:
+            for k, (yaw, pitch, _) in enumerate(self.predict_lanes(thetas, exp)):
+                parts[k] += [yaw - exp.yaw, pitch - exp.pitch]
+        R = np.column_stack([np.concatenate(p) for p in parts])
+        return np.where(np.isfinite(R), R, 1e3)
 
     def rms(self, theta, experiments: list[Experiment] | None = None) -> list[dict]:
         """Per experiment: the residual's RMS per axis [rad]."""

@@ -239,7 +239,7 @@ def _sysid(problem: Problem, x0: np.ndarray, max_iterations: int):
         x = np.asarray(x, dtype=float)
         if x.ndim == 1:
             return [problem.residual(x)], None, None
-        return [np.column_stack([problem.residual(x[:, k]) for k in range(x.shape[1])])], None, None
+        return [problem.residual_columns(x)], None, None  # the columns' runs as MuJoCo lanes
 
     log = io.StringIO()  # mujoco.minimize prints every iteration: into the report, not onto stdout
     best, result = sysid.optimize(
