@@ -140,7 +140,10 @@ def main() -> None:
     from env_benchmark import lanes_against_sync
 
     lanes_against_sync(64, 500)
-    print("MuJoCo fit of three parameters, 20 s: not lanes (docs/speed.md says why); target >= 3 x not met")
+    print(
+        "MuJoCo fit of three parameters, 20 s: its Jacobian's columns are lanes, 1.08 x (docs/fit.md, 2 min a fit: "
+        "not rerun here); target >= 3 x not met"
+    )
     if not a.skip_campaigns:
         print("the shipped campaigns on the default engine (wall time, report included):")
         for name, target in (("robustness", 10.0), ("published_models", 60.0)):
