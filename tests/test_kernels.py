@@ -181,3 +181,37 @@ def test_the_identified_models_compiled_are_the_plain_ones_bit_for_bit(name):
         v = tuple(float(w) for w in rng.normal(0, 3, 3))
         args = (0.02, 0.06, *flags, 1e-3, x, *v)
         assert actuate(code, Ka, *args) == identified.actuate(code, K, *args)
+
+
+def test_the_actuation_mujoco_inputs_and_episode_kernels_compiled_are_the_plain_ones_bit_for_bit():
+    """The standard model's actuation (every addition on or off, both actuations, saturating outputs), MuJoCo's
+    per-step inputs (both actuations, smooth friction or not) and the environment's action and reward."""
+    from smpid_mujoco.actuation import make_actuation
+    from smpid_mujoco.kernels import actuation, episode, mujoco_inputs
+    from smpid_mujoco.params import TRMSParams
+    from smpid_mujoco.plants.mujoco_plant import MujocoPlant
+
+    rng = np.random.default_rng(14)
+    actuate = jit(actuation.actuate)
+    assert actuate is not actuation.actuate  # numba is installed: two implementations compared
+    for kind in ("torque", "rotor"):
+        for gravity, cross, tc in ((False, False, 0.0), (True, True, 0.0), (True, True, 0.3), (False, True, 0.5)):
+            row = make_actuation(kind, TRMSParams(), 0.02, 0.07, gravity=gravity, cross_reaction=cross,
+                                 lag_compensation=tc).row  # fmt: skip
+            for _ in range(50):
+                args = (*(float(v) for v in rng.normal(0, 60, 2)), float(rng.uniform(-1, 1)),
+                        *(float(v) for v in rng.normal(0, 1, 4)))  # fmt: skip
+                assert actuate(row, *args) == actuation.actuate(row, *args), (kind, gravity, cross, tc)
+    inputs = jit(mujoco_inputs.inputs)
+    for kind in ("torque", "rotor"):
+        for friction in ("sign", "smooth"):
+            _, S = MujocoPlant(TRMSParams(), kind, 1e-3, friction=friction).step_row(1e-3)
+            for _ in range(50):
+                args = tuple(float(v) for v in rng.normal(0, 1, 10)) + (5e-4,)
+                assert inputs(S, *args) == mujoco_inputs.inputs(S, *args), (kind, friction)
+    voltages, reward = jit(episode.voltages), jit(episode.reward)
+    for a in rng.uniform(-2, 2, (50, 2)):
+        assert voltages(float(a[0]), float(a[1]), 2.5, 2.0) == episode.voltages(float(a[0]), float(a[1]), 2.5, 2.0)
+        args = (1.0, 0.5, 0.01, float(a[0]), float(a[1]), 0.3, -0.7)
+        assert reward(*args) == episode.reward(*args)
+    assert episode.reward(1.0, 1.0, 1.0, math.inf, 0.0, 0.0, 0.0) == -1e6  # still a number
