@@ -430,7 +430,7 @@ def run_mujoco_batch(
             break
         _step_live(batch, nstep, alive, again, clock)
         yaw_acc = qacc[:, vy].copy()
-    mujoco_plant._WARNINGS.clear()  # the lanes they came from run again serially
+    mujoco_plant.WARNINGS.clear()  # the lanes they came from run again serially
     serial = {}
     for i in np.flatnonzero(again):
         full = simulate(scenarios[i], inputs=None if sequences is None else sequences[i])

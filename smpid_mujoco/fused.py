@@ -84,7 +84,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     tau1, tau2, yaw_acc, d_yaw, d_pitch, seen = p.hot_state
     half = 0.5 * dt
     step, isfinite, inputs = mujoco.mj_step, math.isfinite, mujoco_inputs.inputs
-    warnings = mujoco_plant._WARNINGS
+    warnings = mujoco_plant.WARNINGS
     fail = (PlantFailure, ArithmeticError, ValueError)
     yaw_ref, pitch_ref = ref_yaw.constant, ref_pitch.constant  # a set-point held from t = 0: no call per step
 

@@ -117,7 +117,7 @@ def test_random_numbers_in_any_field_on_any_plant_end_in_0_2_or_3(empty_dir, pla
         import sys
 
         plant_module = sys.modules.get("smpid_mujoco.plants.mujoco_plant")
-        assert plant_module is None or plant_module._WARNINGS == []  # no MuJoCo warning left unreported
+        assert plant_module is None or plant_module.WARNINGS == []  # no MuJoCo warning left unreported
         assert err == ""
     assert os.listdir(empty_dir) == []  # nothing written that was not asked for (no MUJOCO_LOG.TXT)
 

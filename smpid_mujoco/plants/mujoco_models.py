@@ -62,7 +62,7 @@ from ..schema import INPUT_UNITS, InitialState
 from ..trms.rotondo2013 import Rotondo2013Params, constants, thrusts
 from ..trms.tastemirov2017 import TASTEMIROV2017, Tastemirov2017Params
 from .base import PlantFailure, rk4_step, substeps
-from .mujoco_plant import _WARNINGS, _capture_mujoco_warnings
+from .mujoco_plant import WARNINGS, capture_mujoco_warnings
 
 
 def rotondo_spec(p: Rotondo2013Params, *, timestep: float = 1e-3) -> mujoco.MjSpec:
@@ -105,7 +105,7 @@ class _IdentifiedMujocoPlant:
 
     def _start(self, m: mujoco.MjModel) -> mujoco.MjData:
         self._d = (0.0, 0.0)  # external moments (disturb), through qfrc_applied on yaw and pitch
-        _capture_mujoco_warnings()
+        capture_mujoco_warnings()
         self.data = d = mujoco.MjData(m)
         self._warning_counts = d.warning.number
         self.input_unit = INPUT_UNITS["rotor"]
@@ -115,9 +115,9 @@ class _IdentifiedMujocoPlant:
         self._d = (yaw_moment, pitch_moment)
 
     def _check(self) -> None:
-        if _WARNINGS and any(self._warning_counts.tolist()):
-            text = "; ".join(_WARNINGS)
-            _WARNINGS.clear()
+        if WARNINGS and any(self._warning_counts.tolist()):
+            text = "; ".join(WARNINGS)
+            WARNINGS.clear()
             raise PlantFailure(f"MuJoCo: {text}")
 
     def observe(self) -> tuple[float, float, float, float]:

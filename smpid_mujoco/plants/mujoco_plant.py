@@ -45,18 +45,18 @@ from ..rotor import cross_reaction_split
 from ..schema import INPUT_UNITS
 from .base import InitialState, PlantFailure, substeps
 
-_WARNINGS: list[str] = []  # MuJoCo's warning texts, appended by the handler below
+WARNINGS: list[str] = []  # MuJoCo's warning texts, appended by the handler below (every MuJoCo plant reads it)
 _handler: dict = {}
 
 
-def _capture_mujoco_warnings() -> None:
+def capture_mujoco_warnings() -> None:
     """Install (once) the handler that collects MuJoCo's warnings, chained to any previous one."""
     if _handler:
         return
     previous = mujoco.get_mju_user_warning()
 
     def on_warning(text: str) -> None:
-        _WARNINGS.append(text)
+        WARNINGS.append(text)
         if previous is not None:
             previous(text)
 
@@ -88,7 +88,7 @@ class MujocoPlant:
         self.model = m = compile_model(
             params, actuation=actuation, friction=friction, integrator=integrator, timestep=physics_step
         )
-        _capture_mujoco_warnings()
+        capture_mujoco_warnings()
         self.data = mujoco.MjData(m)
         self._warning_counts = self.data.warning.number  # a view of this MjData's counters
         self._rotor_mode = actuation == "rotor"
@@ -153,7 +153,7 @@ class MujocoPlant:
             d.ctrl[self._u_lead] = d.ctrl[self._u_lag] = tau1
             d.act[self._a_lag] = (-mr - self._g_lead * tau1) / self._g_lag
         mujoco.mj_forward(m, d)
-        if _WARNINGS:
+        if WARNINGS:
             self._check_warnings()
         self._yaw_acc = 0.0  # no step taken yet: the first gyroscopic estimate uses the rate alone
         self._seen = None  # (qpos, qvel) as lists, read once per state by observe() and step()
@@ -190,7 +190,7 @@ class MujocoPlant:
         qfrc[vpitch] = f_pitch
         mujoco.mj_step(self.model, self.data, nstep)
         self._seen = None  # a new state
-        if _WARNINGS:
+        if WARNINGS:
             self._check_warnings()
         self._yaw_acc = self._qacc[vyaw]
 
@@ -203,8 +203,8 @@ class MujocoPlant:
         if not any(counts):
             return  # another MjData's warning; its own plant reports it
         names = [mujoco.mjtWarning(i).name for i, n in enumerate(counts) if n]
-        text = "; ".join(_WARNINGS)
-        _WARNINGS.clear()
+        text = "; ".join(WARNINGS)
+        WARNINGS.clear()
         raise PlantFailure(f"MuJoCo: {text} ({', '.join(names)})")
 
     def step_row(self, dt: float) -> tuple[int, tuple[float, ...]]:
@@ -244,7 +244,7 @@ class MujocoPlant:
 
     def check_warnings(self) -> None:
         """PlantFailure if MuJoCo warned in this plant's MjData (a fast path's check after its mj_step)."""
-        if _WARNINGS:
+        if WARNINGS:
             self._check_warnings()
 
     def observe(self) -> tuple[float, float, float, float]:
