@@ -218,7 +218,8 @@ class ModelVoltages:
     - gravity: + the model's gravity moment at the measured pitch (``trms.base.gravity_moment``);
     - cross-reaction: - the yaw acceleration the model predicts from everything but the tail rotor (its
       rotor reactions, cables, couplings and friction) at the measured body state and the estimated rotor
-      speeds, times the nominal yaw inertia, asked of the tail through the model's own lever (_tail_for);
+      speeds, times the nominal yaw inertia, asked of the tail through the model's own lever
+      (kernels.identified.tail_for);
     - motor-lag compensation Tc: each voltage asks its rotor for w' = (w* - w)/Tc, w* the speed that
       settles to the wanted moment and w the estimate (the rotor equations are affine in the voltage).
 

@@ -49,10 +49,11 @@ from .batch_kernel import (
     python_mujoco_controls,
 )
 from .controller import SlidingModePID
+from .divergence import failure, left_bounds, not_finite
 from .kernels import standard
 from .kernels.actuation import ROW as ACTUATION_ROW
 from .kernels.law import LAW
-from .loop import ClosedLoop, _failure, _left_bounds, _not_finite, make_plant, simulate
+from .loop import ClosedLoop, make_plant, simulate
 from .plants.base import substeps
 from .reference import AxisReference
 from .schema import Scenario
@@ -109,8 +110,8 @@ def _actuation_tables(policies) -> tuple[np.ndarray, np.ndarray]:
 def _conditions(scenarios: list[Scenario], plants) -> tuple:
     """The lanes' real-machine conditions as batch_kernel reads them: (cond (lane, COND), noise (lane, 2,
     step + 1), dist (lane, 2, step), line (lane, 2 max delay), whether any lane has any), each lane's read
-    from the very objects its serial run builds (loop._conditions: the same noise streams)."""
-    from .loop import _conditions as serial_conditions
+    from the very objects its serial run builds (loop.make_conditions: the same noise streams)."""
+    from .loop import make_conditions as serial_conditions
 
     n = len(scenarios)
     n_steps = scenarios[0].run.n_steps
@@ -278,11 +279,11 @@ def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) 
         diverged = None
         if status[i] == 1:
             v = tuple(float(x) for x in at[i])
-            diverged = _left_bounds(s.run, t, m, *v)
+            diverged = left_bounds(s.run, t, m, *v)
         elif status[i] == 2:
-            diverged = _failure(t, m, f"the plant failed at t = {t:.6g} s: math domain error")
+            diverged = failure(t, m, f"the plant failed at t = {t:.6g} s: math domain error")
         elif status[i] == 3:
-            diverged = _not_finite(t, m, float(at[i, 0]), float(at[i, 1]))
+            diverged = not_finite(t, m, float(at[i, 0]), float(at[i, 1]))
         arrays = {"t": times[:m].copy()}
         for j, c in enumerate(("yaw", "pitch", "u_tail", "u_main", "sat_tail", "sat_main", "yaw_ref", "pitch_ref")):
             arrays[c] = rec[i, j, :m]  # a view: the lane's block of one array

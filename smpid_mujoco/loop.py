@@ -161,7 +161,7 @@ def validate(scenario: Scenario, inputs: InputSequence | None = None) -> Scenari
     return checked
 
 
-def _conditions(scenario: Scenario, yaw0: float, pitch0: float, closed_loop: bool):
+def make_conditions(scenario: Scenario, yaw0: float, pitch0: float, closed_loop: bool):
     """(sensors, delay, disturbance) of smpid_mujoco.conditions, each None where the scenario has it off.
 
     Open loop (a replay) the sensors still measure (what a machine would log) and the disturbances push;
@@ -295,7 +295,7 @@ def simulate(
     ref_yaw = AxisReference(scenario.reference.yaw, yaw0, dt, "yaw")
     ref_pitch = AxisReference(scenario.reference.pitch, pitch0, dt, "pitch")
     policy = ClosedLoop(scenario, plant) if inputs is None else Replay(inputs)
-    sensors, delay, disturbance = _conditions(scenario, yaw0, pitch0, inputs is None)
+    sensors, delay, disturbance = make_conditions(scenario, yaw0, pitch0, inputs is None)
     ideal = sensors is None and delay is None and disturbance is None
 
     packed = column_names(plant.internal_names, conditions=not ideal)

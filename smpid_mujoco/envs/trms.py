@@ -30,10 +30,11 @@ import gymnasium as gym
 import numpy as np
 
 from ..config import nested, override
+from ..divergence import failure, left_bounds
 from ..errors import InputError
 from ..inputs import InputSequence
 from ..kernels import episode
-from ..loop import _conditions, _failure, _left_bounds, make_plant, simulate
+from ..loop import make_conditions, make_plant, simulate
 from ..plants.base import PlantFailure
 from ..reference import AxisReference
 from ..scenarios import load
@@ -125,7 +126,7 @@ class TRMSEnv(gym.Env):
             AxisReference(s.reference.yaw, yaw0, dt, "yaw"),
             AxisReference(s.reference.pitch, pitch0, dt, "pitch"),
         )
-        self._sensors, self._delay, self._disturbance = _conditions(s, yaw0, pitch0, True)
+        self._sensors, self._delay, self._disturbance = make_conditions(s, yaw0, pitch0, True)
         self._n = 0
         self._applied: list[tuple[float, float]] = []
         obs, state = self._observation()
@@ -177,7 +178,7 @@ class TRMSEnv(gym.Env):
         try:
             self._plant.step(u_tail, u_main, dt)
         except (PlantFailure, ArithmeticError, ValueError) as exc:  # as the loop: this step never happened
-            diverged = _failure(t, n, f"the plant failed at t = {t:.6g} s: {exc}")
+            diverged = failure(t, n, f"the plant failed at t = {t:.6g} s: {exc}")
         if diverged is None:
             self._applied.append((u_tail, u_main))
             self._n = n = n + 1
@@ -187,7 +188,7 @@ class TRMSEnv(gym.Env):
             abs(yaw) <= run.max_abs_angle and abs(pitch) <= run.max_abs_angle
             and abs(yaw_rate) <= run.max_abs_rate and abs(pitch_rate) <= run.max_abs_rate
         ):  # fmt: skip
-            diverged = _left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
+            diverged = left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
         obs, state = self._observation()
         w = self.reward_weights
         ey, ep = float(obs[4]) - yaw, float(obs[5]) - pitch

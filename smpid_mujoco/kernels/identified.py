@@ -144,8 +144,11 @@ def _yaw_acceleration(code, K, x, u_main, w_tail):
 
 
 def tail_for(code, K, x, inertia_yaw, m_yaw, u_main, pitch):
-    """The tail thrust moment that gives the yaw moment m_yaw on top of everything else the model predicts
-    (actuation.ModelVoltages._tail_for's docstring)."""
+    """The tail thrust moment that gives the yaw moment m_yaw on top of everything else the model predicts.
+
+    Everything else: the yaw acceleration at the estimate with the tail rotor stopped, times the nominal yaw
+    inertia. The tail's own moment reaches yaw through the model's lever (l_t cos psi in both identified
+    models), measured as the yaw moment of a probe thrust moment over that moment."""
     rest_acceleration = _yaw_acceleration(code, K, x, u_main, 0.0)
     probe = 0.01  # N*m: a thrust moment well inside every model's range
     u_tail, u_main_probe = voltages_for(code, K, probe, 0.0)
