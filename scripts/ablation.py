@@ -19,7 +19,7 @@ import numpy as np
 
 from smpid_mujoco.compare import TRIM_PITCH, profile, replace_terms
 from smpid_mujoco.config import override, to_dict
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.scenarios import load
 
 ORDER = (

@@ -28,7 +28,7 @@ import time
 
 import mujoco
 
-from smpid_mujoco.loop import make_plant, simulate
+from smpid_mujoco.engines.loop import make_plant, simulate
 from smpid_mujoco.resources import model_file
 from smpid_mujoco.scenarios import load
 
@@ -98,7 +98,7 @@ def recording_overhead(repeats: int, duration: float) -> None:
             runs.append(time.perf_counter() - t0)
         return statistics.median(runs)
 
-    imp = start("import smpid_mujoco.loop, rerun") - start("import smpid_mujoco.loop")
+    imp = start("import smpid_mujoco.engines.loop, rerun") - start("import smpid_mujoco.engines.loop")
     print(
         f"paper run on mujoco, {duration:g} s: without --rrd {a * 1e3:.0f} ms, with --rrd {b * 1e3:.0f} ms: "
         f"{ratio:.2f} x (median of pairs; {min(ratios):.2f}-{max(ratios):.2f}; target <= 1.1 x); "

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from smpid_mujoco.campaign import sweep
 from smpid_mujoco.campaign.spec import from_dict
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.scenarios import load
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -55,7 +55,7 @@ def serial_rate(kind: str, duration: float, repeats: int = 5) -> float:
 
 def batch_rate(duration: float, lanes: int = 256, repeats: int = 3) -> float:
     """Run-steps per second of one run_batch of ``lanes`` analytic runs, in this process (one core)."""
-    from smpid_mujoco.batch import run_batch
+    from smpid_mujoco.engines.batch import run_batch
 
     c = campaign("analytic", lanes, duration, lanes)
     scenarios = [c.scenario(k, 0)[0] for k in range(lanes)]

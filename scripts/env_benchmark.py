@@ -18,7 +18,7 @@ import numpy as np
 
 import smpid_mujoco.envs as envs
 from smpid_mujoco.config import override
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.loop import simulate
 
 
 def median_rate(work, steps: int, repeats: int = 3) -> float:

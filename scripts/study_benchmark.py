@@ -19,8 +19,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from smpid_mujoco.batch import run_batch
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.batch import run_batch
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.scenarios import load
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,7 +63,7 @@ def mujoco_lanes_against_floor(lanes: int = 128, duration: float = 2.0) -> tuple
 
     from campaign_benchmark import physics_floor
 
-    from smpid_mujoco.batch import run_mujoco_batch
+    from smpid_mujoco.engines.batch import run_mujoco_batch
 
     s = load("paper", [{"plant": {"kind": "mujoco"}, "run": {"duration": duration}}])
     scenarios = [load("paper", [{"plant": {"kind": "mujoco"}, "run": {"duration": duration},
@@ -97,7 +97,7 @@ def single_runs() -> dict[str, float]:
 def cached_start() -> float:
     """Seconds from a fresh process's import of the batch engine to its first lanes done (median of 3)."""
     code = (
-        "import time; t0 = time.perf_counter(); from smpid_mujoco.batch import run_batch; "
+        "import time; t0 = time.perf_counter(); from smpid_mujoco.engines.batch import run_batch; "
         "from smpid_mujoco.scenarios import load; "
         "s = load('trms-rotor-models', [{'plant': {'kind': 'analytic'}, 'run': {'duration': 0.01}, "
         "'sensors': {'noise_yaw': 1e-3, 'delay': 1}}]); run_batch([s, s]); print(time.perf_counter() - t0)"

@@ -31,7 +31,7 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 # public name -> (module, attribute), imported on first access (PEP 562)
 _API = {
     "load_scenario": ("scenarios", "load_scenario"),
-    "simulate": ("loop", "simulate"),
+    "simulate": ("engines.loop", "simulate"),
     "metrics": ("summary", "summary"),
     "compile_model": ("plants", "compile_model"),
     "Scenario": ("schema", "Scenario"),

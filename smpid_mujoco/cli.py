@@ -26,9 +26,9 @@ import numpy as np
 
 from . import __version__
 from .config import parse_assignment, to_toml
+from .engines.loop import make_plant, simulate, validate
 from .errors import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_OUTPUT_FAILED, InputError, Interrupted, OutputError
 from .inputs import read_inputs
-from .loop import make_plant, simulate, validate
 from .outputs import Output, check_distinct, json_safe, remove_temporaries
 from .scenarios import builtin_names, load
 from .schema import ACTUATIONS, CONTROLLERS, MODEL_NAMES, PLANTS

@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import override, to_dict
+from .engines.loop import simulate
 from .errors import InputError
 from .inputs import InputSequence, read_columns
-from .loop import simulate
 from .plants.base import InitialState
 from .rotor import cross_reaction_split, main_rotor_for_moment, tail_rotor_for_moment
 from .scenarios import Scenario

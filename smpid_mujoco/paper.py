@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from .config import override
-from .controller import CONTROLLERS
-from .loop import simulate
+from .control.controller import CONTROLLERS
+from .engines.loop import simulate
 from .outputs import Output
 from .scenarios import Scenario, load
 from .summary import summary

@@ -270,7 +270,7 @@ def _child(command_fd: int, status_fd: int, options: dict) -> int:
                 return 1
             kind = message[0]
             if kind == "start":
-                from .loop import make_plant
+                from .engines.loop import make_plant
 
                 scenario = message[1]
                 recorder.start(scenario, make_plant(scenario), message[2])

@@ -4,7 +4,7 @@ A scenario is one tree of frozen dataclasses (:class:`Scenario`). This module is
 light on purpose — it imports nothing beyond the standard library and the
 parameter set — so that loading and validating a scenario never imports mujoco,
 numpy or rerun. The plants, controllers and references read these dataclasses;
-they are built from them in the simulation layer (:mod:`smpid_mujoco.loop`).
+they are built from them in the simulation layer (:mod:`smpid_mujoco.engines.loop`).
 
 Each set of allowed values (plants, actuations, frictions, integrators,
 controllers, update signs, Lm modes) is declared once, here, as a ``Literal``

@@ -47,8 +47,8 @@ LAYERS = [
     ("kernels", ["kernels", "kernels.*"]),
     ("models", ["params", "trms", "trms.*", "rotor", "schema", "scenarios", "trajectory", "summary", "divergence"]),
     ("plants", ["model", "plants", "plants.*"]),
-    ("control", ["controller", "reference", "conditions", "actuation"]),
-    ("engines", ["loop", "fused", "batch", "batch_kernel"]),
+    ("control", ["control", "control.*"]),
+    ("engines", ["engines", "engines.*"]),
     ("applications", ["campaign", "campaign.*", "fit", "fit.*", "envs", "envs.*", "compare", "recording",
                       "recorder_process", "paper", "cli", "__main__"]),
 ]  # fmt: skip

@@ -1,4 +1,4 @@
-"""The batch engine (smpid_mujoco.batch): lane i of a batch equals the serial simulate of its scenario —
+"""The batch engine (smpid_mujoco.engines.batch): lane i of a batch equals the serial simulate of its scenario —
 every column it returns, its length and its divergence record — over a grid of options, with lanes that
 differ in parameters, initial states, set-points and the law's settings within one batch."""
 
@@ -7,8 +7,8 @@ import zlib
 import numpy as np
 import pytest
 
-from smpid_mujoco.batch import batchable, run_batch
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.batch import batchable, run_batch
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.scenarios import load
 
 OPTIONS = {
@@ -270,7 +270,7 @@ MUJOCO_OPTIONS = {
 @pytest.mark.parametrize("actuation", ["torque", "rotor"])
 @pytest.mark.parametrize("name", MUJOCO_OPTIONS)
 def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation, kernel):
-    from smpid_mujoco.batch import mujoco_batchable, run_mujoco_batch
+    from smpid_mujoco.engines.batch import mujoco_batchable, run_mujoco_batch
 
     scenarios = lanes(actuation, MUJOCO_OPTIONS[name], kind="mujoco")
     assert all(mujoco_batchable(s) for s in scenarios)
@@ -288,7 +288,7 @@ def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation
 @pytest.mark.parametrize("actuation", ["torque", "rotor"])
 @pytest.mark.parametrize("name", COMPILED_OPTIONS)
 def test_compiled_mujoco_lanes_take_feedforwards_lag_compensation_and_prefilters(name, actuation):
-    from smpid_mujoco.batch import mujoco_batchable, run_mujoco_batch
+    from smpid_mujoco.engines.batch import mujoco_batchable, run_mujoco_batch
 
     scenarios = lanes(actuation, COMPILED_OPTIONS[name], n=4, kind="mujoco")
     assert all(mujoco_batchable(s) for s in scenarios)
@@ -300,7 +300,7 @@ def test_compiled_mujoco_lanes_take_feedforwards_lag_compensation_and_prefilters
 def test_open_loop_mujoco_lanes_are_simulate_with_those_inputs(actuation, kernel):
     """run_mujoco_batch(..., inputs=seq): each lane equals simulate(s, inputs=seq) (loop.Replay) bit for bit,
     lanes differing in parameters and initial angles, a disturbance pushing one of them."""
-    from smpid_mujoco.batch import run_mujoco_batch
+    from smpid_mujoco.engines.batch import run_mujoco_batch
     from smpid_mujoco.inputs import InputSequence
 
     if kernel == "numba":

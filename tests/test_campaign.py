@@ -19,7 +19,7 @@ from smpid_mujoco.campaign import load_campaign, sweep
 from smpid_mujoco.campaign.report import quantile_with_interval, wilson
 from smpid_mujoco.campaign.spec import from_dict
 from smpid_mujoco.config import nested
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.scenarios import load
 from smpid_mujoco.summary import summary
 

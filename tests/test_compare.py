@@ -10,7 +10,7 @@ from conftest import scenario
 
 from smpid_mujoco.compare import PROFILES, compare, convergence_study, profile, replace_terms
 from smpid_mujoco.config import override, to_dict
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.params import TRMSParams
 from smpid_mujoco.schema import RigidTerms
 

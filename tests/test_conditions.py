@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from conftest import one_line_error, run_cli, scenario
 
-from smpid_mujoco.conditions import DifferenceRate, FilteredRate, LevantRate
+from smpid_mujoco.control.conditions import DifferenceRate, FilteredRate, LevantRate
+from smpid_mujoco.control.reference import AxisReference
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.inputs import InputSequence
-from smpid_mujoco.loop import simulate
 from smpid_mujoco.params import TRMSParams
-from smpid_mujoco.reference import AxisReference
 from smpid_mujoco.schema import AxisReferenceConfig
 
 P = TRMSParams()
@@ -180,7 +180,7 @@ def test_an_identified_models_two_forms_take_the_same_moments(model):
 
 
 def test_band_limited_noise_has_its_standard_deviation_and_bandwidth():
-    from smpid_mujoco.conditions import Disturbance
+    from smpid_mujoco.control.conditions import Disturbance
     from smpid_mujoco.schema import AxisDisturbanceConfig, DisturbanceConfig
 
     h, n, sigma, fc = 1e-3, 400_000, 0.02, 2.0

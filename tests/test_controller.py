@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from conftest import scenario
 
-from smpid_mujoco.controller import SlidingModePID
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.control.controller import SlidingModePID
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.schema import AxisControllerConfig
 
 DT = 1e-3
@@ -112,7 +112,7 @@ def test_boundary_layer_ends_chattering_on_the_second_order_plant():
 def test_the_boundary_layer_baseline_does_not_adapt_inside_its_layer():
     """The boundary-layer baseline (phi = 0.1 rad/s): inside |s| < phi its switching term is s/phi and its
     gains stay where they are; outside, they move by dt gamma s e (the Lyapunov sign) and the switch is +-1."""
-    from smpid_mujoco.controller import make_axis_controller
+    from smpid_mujoco.control.controller import make_axis_controller
     from smpid_mujoco.schema import AxisControllerConfig
 
     c = AxisControllerConfig(lam=2.0, gamma_p=3.0, gamma_d=5.0, gamma_i=7.0, boundary_layer=0.1)

@@ -14,9 +14,9 @@ from gymnasium.utils.env_checker import check_env
 
 import smpid_mujoco.envs as envs
 from smpid_mujoco.config import override
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.errors import InputError
 from smpid_mujoco.inputs import InputSequence
-from smpid_mujoco.loop import simulate
 
 SHORT = {"run": {"duration": 0.3}}
 

@@ -9,12 +9,12 @@ import pytest
 from conftest import one_line_error, run_cli
 
 from smpid_mujoco.config import override
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.fit import fit
 from smpid_mujoco.fit.excite import design, to_csv
 from smpid_mujoco.fit.problem import Experiment
 from smpid_mujoco.fit.solve import statistics
 from smpid_mujoco.fit.synthetic import synthetic_experiment
-from smpid_mujoco.loop import simulate
 from smpid_mujoco.scenarios import load
 
 TRUTH = {"I1": 1.2, "B1_pitch": 0.8, "Mg": 1.1}  # the machine's parameters, as factors of the model's

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from conftest import scenario
 
-from smpid_mujoco.fused import fused_loop
-from smpid_mujoco.loop import ClosedLoop, make_plant, simulate
+from smpid_mujoco.engines.fused import fused_loop
+from smpid_mujoco.engines.loop import ClosedLoop, make_plant, simulate
 
 AXIS_OPTIONS = [
     [],
@@ -115,7 +115,7 @@ def test_the_objects_are_left_in_the_same_state(actuation):
 
 
 def test_recorder_chunks_are_the_same_rows():
-    class Collect:  # the loop's Recorder interface (smpid_mujoco.loop.Recorder), rows kept in memory
+    class Collect:  # the loop's Recorder interface (smpid_mujoco.engines.loop.Recorder), rows kept in memory
         chunk_steps = 300
 
         def __init__(self):

@@ -59,7 +59,7 @@ def test_the_compiled_law_is_the_plain_law_bit_for_bit():
 def test_the_law_with_a_zero_row_but_the_gains_is_the_pid():
     """pid_row's claim: with lam = k = rho = Lm = 0 and no adaptation the law is u = kp e1 + kd e2 + ki E
     + xd1'' and its update integrates e1 (unless saturated under conditional integration)."""
-    from smpid_mujoco.controller import pid_row
+    from smpid_mujoco.control.controller import pid_row
     from smpid_mujoco.schema import AxisControllerConfig
 
     row = pid_row(AxisControllerConfig(pid_bandwidth=2.0, pid_plant_damping=0.5), 1e-3)
@@ -186,7 +186,7 @@ def test_the_identified_models_compiled_are_the_plain_ones_bit_for_bit(name):
 def test_the_actuation_mujoco_inputs_and_episode_kernels_compiled_are_the_plain_ones_bit_for_bit():
     """The standard model's actuation (every addition on or off, both actuations, saturating outputs), MuJoCo's
     per-step inputs (both actuations, smooth friction or not) and the environment's action and reward."""
-    from smpid_mujoco.actuation import make_actuation
+    from smpid_mujoco.control.actuation import make_actuation
     from smpid_mujoco.kernels import actuation, episode, mujoco_inputs
     from smpid_mujoco.params import TRMSParams
     from smpid_mujoco.plants.mujoco_plant import MujocoPlant

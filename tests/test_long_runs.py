@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from smpid_mujoco import rows
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.scenarios import load
 from smpid_mujoco.trajectory import Trajectory
 
@@ -72,7 +72,7 @@ def test_the_files_of_a_spilled_run_equal_those_of_the_run_in_memory(tmp_path, m
 
 
 class Collector:
-    """A recorder that keeps what the loop hands it (the Recorder protocol of smpid_mujoco.loop)."""
+    """A recorder that keeps what the loop hands it (the Recorder protocol of smpid_mujoco.engines.loop)."""
 
     def __init__(self, chunk_steps):
         self.chunk_steps, self.chunks, self.finished = chunk_steps, [], None

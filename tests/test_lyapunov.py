@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from conftest import scenario
 
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.loop import simulate
 
 AXES = ("yaw", "pitch")
 

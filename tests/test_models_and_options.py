@@ -19,9 +19,9 @@ import pytest
 from conftest import scenario
 from scipy.linalg import expm
 
-from smpid_mujoco.actuation import CrossReactionModel, MotorModel, make_actuation
-from smpid_mujoco.controller import PID, SlidingModePID
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.control.actuation import CrossReactionModel, MotorModel, make_actuation
+from smpid_mujoco.control.controller import PID, SlidingModePID
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.params import TRMSParams
 from smpid_mujoco.plants import AnalyticPlant
 from smpid_mujoco.rotor import main_rotor_for_moment, moment_curve, tail_rotor_for_moment

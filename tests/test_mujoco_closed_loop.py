@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.params import TRMSParams
 from smpid_mujoco.scenarios import load
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from smpid_mujoco.controller import CONTROLLERS
-from smpid_mujoco.loop import simulate
+from smpid_mujoco.control.controller import CONTROLLERS
+from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.paper import (
     FIGURES,
     ROTOR_SCENARIO,

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from smpid_mujoco.reference import AxisReference
+from smpid_mujoco.control.reference import AxisReference
 from smpid_mujoco.schema import AxisReferenceConfig
 
 

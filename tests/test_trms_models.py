@@ -362,8 +362,8 @@ def test_compare_models_takes_the_users_voltages_and_the_machines_trace(tmp_path
 
     from smpid_mujoco.compare import model_profile
     from smpid_mujoco.config import override, to_dict
+    from smpid_mujoco.engines.loop import simulate
     from smpid_mujoco.fit.excite import to_csv
-    from smpid_mujoco.loop import simulate
     from smpid_mujoco.scenarios import load
     from smpid_mujoco.schema import InitialState
 
@@ -580,7 +580,7 @@ def test_tastemirov_mujoco_form_leaves_other_mujoco_models_untouched(tmp_path, m
     # a standard-model run is bit-identical before and after a tastemirov2017 plant has stepped.
     import numpy as np
 
-    from smpid_mujoco.loop import simulate
+    from smpid_mujoco.engines.loop import simulate
     from smpid_mujoco.scenarios import load
 
     sc = load("paper", [{"run": {"duration": 0.3}}])
@@ -611,7 +611,7 @@ def test_compare_runs_an_identified_models_two_forms(tmp_path, monkeypatch):
 
 # ---- each identified model's own feed-forwards (actuation.ModelVoltages) ----
 def _model_voltages(name, plant, **kw):
-    from smpid_mujoco.actuation import ModelVoltages
+    from smpid_mujoco.control.actuation import ModelVoltages
 
     model = MODELS[name]
     return ModelVoltages(
@@ -677,7 +677,7 @@ def test_compare_models_across_plants_pairs_every_form(tmp_path, monkeypatch):
 @pytest.mark.parametrize("name", ["rotondo2013", "tastemirov2017"])
 def test_trms_rotor_models_meets_the_rotor_goal_on_both_identified_models(name):
     # the README's claim: within 0.01 rad of both set-points in under 15 s, no saturation after 15 s
-    from smpid_mujoco.loop import simulate
+    from smpid_mujoco.engines.loop import simulate
     from smpid_mujoco.paper import saturated_fraction, settle_within
     from smpid_mujoco.scenarios import load
 

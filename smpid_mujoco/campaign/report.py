@@ -244,7 +244,7 @@ def worst_runs(table, k: int) -> list[int]:
 
 def replay_worst(campaign: Campaign, table, out: Path) -> list[int]:
     """worst.rrd: each of the k worst runs replayed into a recording of its own, merged into one file."""
-    from ..loop import simulate
+    from ..engines.loop import simulate
     from ..recording import RerunRecorder
     from ..sinks import find_viewer
 

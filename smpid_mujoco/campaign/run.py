@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
+from ..engines.loop import simulate
 from ..errors import InputError
-from ..loop import simulate
 from ..summary import AXES, METRICS, summary
 from .spec import Campaign, Success
 
@@ -89,11 +89,11 @@ def refused(row: dict, exc: InputError) -> dict:
 
 
 def run_rows(campaign: Campaign, runs: range, batch: bool = False) -> list[dict]:
-    """The rows of ``runs``, in order; with ``batch``, the runs smpid_mujoco.batch can take go through it
+    """The rows of ``runs``, in order; with ``batch``, the runs smpid_mujoco.engines.batch can take go through it
     in lockstep (analytic or MuJoCo lanes, grouped by shape, BATCH_LANES at a time), the others one by one."""
     if not batch:
         return [run_row(campaign, k) for k in runs]
-    from ..batch import batchable, mujoco_batchable, run_batch, run_mujoco_batch, shape
+    from ..engines.batch import batchable, mujoco_batchable, run_batch, run_mujoco_batch, shape
 
     lanes: dict[int, object] = {}
     groups: dict[tuple, list[int]] = {}

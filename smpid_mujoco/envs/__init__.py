@@ -16,7 +16,7 @@ import functools
 import gymnasium as gym
 import numpy as np
 
-from ..loop import ClosedLoop, make_plant
+from ..engines.loop import ClosedLoop, make_plant
 from ..schema import CONTROLLERS, Scenario
 from .trms import OBSERVATION, TRMSEnv, scenario_for, voltage_limits
 

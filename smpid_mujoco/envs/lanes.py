@@ -23,8 +23,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector.utils import batch_space
 
-from ..batch import condition_row
-from ..batch_kernel import COND, REF
+from ..engines.batch import condition_row
+from ..engines.batch_kernel import COND, REF
 from ..errors import InputError
 from ..kernels import conditions, episode, identified, jit, reference, standard
 from .trms import TRMSEnv

@@ -1,4 +1,4 @@
-"""The TRMS as a Gymnasium environment: the loop of smpid_mujoco.loop, with the controller replaced by
+"""The TRMS as a Gymnasium environment: the loop of smpid_mujoco.engines.loop, with the controller replaced by
 the agent's action.
 
 One step is one control period of the scenario and does what the loop does between two samples: the
@@ -30,13 +30,13 @@ import gymnasium as gym
 import numpy as np
 
 from ..config import nested, override
+from ..control.reference import AxisReference
 from ..divergence import failure, left_bounds
+from ..engines.loop import make_conditions, make_plant, simulate
 from ..errors import InputError
 from ..inputs import InputSequence
 from ..kernels import episode
-from ..loop import make_conditions, make_plant, simulate
 from ..plants.base import PlantFailure
-from ..reference import AxisReference
 from ..scenarios import load
 from ..schema import PLANTS, Scenario
 

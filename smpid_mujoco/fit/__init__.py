@@ -142,7 +142,7 @@ def setup(
     exps = [e if isinstance(e, Experiment) else read_experiment(*e) for e in experiments]
     if not exps:
         raise InputError("--inputs", "give at least one experiment (--inputs U.csv --measured Y.csv)")
-    from ..loop import validate
+    from ..engines.loop import validate
 
     for e in exps:
         check_units(e, base)

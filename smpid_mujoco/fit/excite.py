@@ -18,9 +18,9 @@ import math
 import numpy as np
 
 from ..config import override
+from ..engines.loop import simulate
 from ..errors import InputError
 from ..inputs import InputSequence
-from ..loop import simulate
 from ..schema import Scenario
 
 KINDS = ("prbs", "multisine")

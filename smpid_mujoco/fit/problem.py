@@ -33,9 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import override, to_dict
+from ..engines.loop import simulate
 from ..errors import InputError
 from ..inputs import InputSequence, read_columns, read_inputs
-from ..loop import simulate
 from ..schema import Scenario
 
 
@@ -275,7 +275,7 @@ class Problem:
         """:meth:`predict` of every theta at once: the runs MuJoCo's batch engine can take as open-loop lanes
         in lockstep (batch.run_mujoco_batch, every core; the same numbers as one by one: tests), the rest one
         by one."""
-        from ..batch import mujoco_batchable, run_mujoco_batch
+        from ..engines.batch import mujoco_batchable, run_mujoco_batch
 
         out: list = [None] * len(thetas)
         lanes = []

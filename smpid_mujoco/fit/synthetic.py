@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import override
+from ..engines.loop import simulate
 from ..inputs import InputSequence
-from ..loop import simulate
 from ..schema import Scenario
 from .problem import Experiment
 

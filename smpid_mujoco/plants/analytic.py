@@ -13,7 +13,7 @@ Two actuation modes:
 
 - ``rotor``: the inputs are the motor voltages u1 (u_main), u2 (u_tail) and the
   equations above hold as written. The +-u_max limit belongs to the actuation
-  step (:mod:`smpid_mujoco.actuation`), which applies it before the plant.
+  step (:mod:`smpid_mujoco.control.actuation`), which applies it before the plant.
 - ``torque``: ideal rotors, as the paper's analysis assumes. The inputs are the
   axis moments M1, M2 [N*m], acting at once. The rotor values are those that
   give the commanded moments (inverse moment curves), so the gyroscopic and

@@ -1,7 +1,7 @@
 """The plant interface that the simulation loop sees, and a fixed-step RK4.
 
 Every plant (second-order, analytic, and the MuJoCo model of a later issue)
-offers the same small surface, so the loop in :mod:`smpid_mujoco.loop` never
+offers the same small surface, so the loop in :mod:`smpid_mujoco.engines.loop` never
 asks which backend it drives:
 
 - ``reset(initial)`` puts it at an :class:`InitialState`, time zero;

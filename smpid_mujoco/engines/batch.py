@@ -7,7 +7,7 @@ tests/test_batch.py pins every lane to its serial run.
 
 The lanes of a batch are runs of one shape — the same steps, control period, physics step, actuation and
 friction law — that may differ in everything else numeric: parameter set, initial state, set-points and
-every setting of the law. Each step does what :func:`smpid_mujoco.loop.simulate` does for one run, on
+every setting of the law. Each step does what :func:`smpid_mujoco.engines.loop.simulate` does for one run, on
 arrays: observe, check the bounds, the reference, what the sensors see, the two axes' law
 (controller.SlidingModePID.output), the actuation (actuation.TorqueActuation / RotorActuation.apply), the
 law's update, the delay line and the disturbances, then the standard model's RK4 substeps
@@ -36,7 +36,16 @@ import dataclasses
 
 import numpy as np
 
-from .actuation import ModelVoltages
+from ..control.actuation import ModelVoltages
+from ..control.controller import SlidingModePID
+from ..control.reference import AxisReference
+from ..divergence import failure, left_bounds, not_finite
+from ..kernels import standard
+from ..kernels.actuation import ROW as ACTUATION_ROW
+from ..kernels.law import LAW
+from ..plants.base import substeps
+from ..schema import Scenario
+from ..trajectory import Trajectory
 from .batch_kernel import (
     COMPILED,
     COND,
@@ -48,16 +57,7 @@ from .batch_kernel import (
     python_lanes,
     python_mujoco_controls,
 )
-from .controller import SlidingModePID
-from .divergence import failure, left_bounds, not_finite
-from .kernels import standard
-from .kernels.actuation import ROW as ACTUATION_ROW
-from .kernels.law import LAW
 from .loop import ClosedLoop, make_plant, simulate
-from .plants.base import substeps
-from .reference import AxisReference
-from .schema import Scenario
-from .trajectory import Trajectory
 
 AXES = ("yaw", "pitch")
 _LAW_KINDS = ("smpid", "fixed-gains", "smc", "boundary-layer")
@@ -132,7 +132,7 @@ def _conditions(scenarios: list[Scenario], plants) -> tuple:
 def condition_row(s: Scenario, sensors, disturbance, noise: np.ndarray, dist: np.ndarray) -> list[float]:
     """One lane's row of batch_kernel.COND from its own conditions objects (conditions.Sensors, .Disturbance;
     None where off), their noise streams written into noise (2, samples) and dist (2, steps)."""
-    from .kernels.conditions import RATE_CODES
+    from ..kernels.conditions import RATE_CODES
 
     row = {"delay": float(s.sensors.delay)}
     if sensors is not None:
@@ -368,9 +368,9 @@ def run_mujoco_batch(
     lane): an InputSequence for every lane, or one per lane, checked as simulate checks them (InputError)."""
     from mujoco.batch import Batch
 
-    from .inputs import InputSequence
+    from ..inputs import InputSequence
+    from ..plants import mujoco_plant
     from .loop import validate
-    from .plants import mujoco_plant
 
     if not scenarios:
         return []

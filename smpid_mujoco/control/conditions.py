@@ -42,8 +42,8 @@ import math
 
 import numpy as np
 
-from .kernels import conditions as kernel
-from .schema import AxisDisturbanceConfig, DisturbanceConfig, SensorsConfig
+from ..kernels import conditions as kernel
+from ..schema import AxisDisturbanceConfig, DisturbanceConfig, SensorsConfig
 
 LEVANT_LAMBDA1 = 1.5  # Levant (2003), first-order differentiator
 LEVANT_LAMBDA0 = 1.1

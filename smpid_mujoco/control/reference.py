@@ -35,12 +35,12 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 
-from .kernels import reference as kernel
-from .schema import AxisReferenceConfig
+from ..kernels import reference as kernel
+from ..schema import AxisReferenceConfig
 
 
 def _csv_column(path: str, axis: str, where: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    from .inputs import read_columns
+    from ..inputs import read_columns
 
     c = read_columns(path, ("t", "yaw", "pitch"), f"{where}.file")
     return c["t"], c[axis]

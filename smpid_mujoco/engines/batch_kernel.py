@@ -1,4 +1,4 @@
-"""The batch engine's compiled kernel: the lanes of smpid_mujoco.batch one after another in numba.
+"""The batch engine's compiled kernel: the lanes of smpid_mujoco.engines.batch one after another in numba.
 
 The serial loop per lane, calling the serial code's own kernels: the law (kernels/law.py), the actuation
 (kernels/actuation.py; an identified model's: kernels/identified.py), the references
@@ -16,25 +16,25 @@ import math
 
 # the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
 # the serial controller's, compiled below
-from .kernels import jit
-from .kernels.actuation import actuate as _actuate
-from .kernels.conditions import axis_moment as _axis_moment
-from .kernels.conditions import delayed as _delayed
-from .kernels.conditions import encoder as _encoder
-from .kernels.conditions import estimate_rate as _estimate_rate
-from .kernels.identified import actuate as _model_actuate
-from .kernels.identified import index as _index
-from .kernels.identified import measured as _measured
-from .kernels.identified import rk4 as _model_rk4
-from .kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
-from .kernels.law import output as _output
-from .kernels.law import update as _update
-from .kernels.mujoco_inputs import inputs as _inputs
-from .kernels.reference import sample as _sample
-from .kernels.rotor import inverse_moment_curve as _inverse
-from .kernels.rotor import moment_curve as _moment
-from .kernels.standard import rk4 as _rk4
-from .kernels.standard import torque_inputs as _torque_inputs
+from ..kernels import jit
+from ..kernels.actuation import actuate as _actuate
+from ..kernels.conditions import axis_moment as _axis_moment
+from ..kernels.conditions import delayed as _delayed
+from ..kernels.conditions import encoder as _encoder
+from ..kernels.conditions import estimate_rate as _estimate_rate
+from ..kernels.identified import actuate as _model_actuate
+from ..kernels.identified import index as _index
+from ..kernels.identified import measured as _measured
+from ..kernels.identified import rk4 as _model_rk4
+from ..kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
+from ..kernels.law import output as _output
+from ..kernels.law import update as _update
+from ..kernels.mujoco_inputs import inputs as _inputs
+from ..kernels.reference import sample as _sample
+from ..kernels.rotor import inverse_moment_curve as _inverse
+from ..kernels.rotor import moment_curve as _moment
+from ..kernels.standard import rk4 as _rk4
+from ..kernels.standard import torque_inputs as _torque_inputs
 
 try:
     from numba import njit

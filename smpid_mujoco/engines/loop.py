@@ -25,20 +25,20 @@ from typing import Protocol
 
 import numpy as np
 
-from . import __version__
-from .actuation import make_actuation
-from .config import from_dict, to_dict
-from .controller import make_axis_controller
-from .divergence import failure as _failure
-from .divergence import left_bounds as _left_bounds
-from .divergence import not_finite as _not_finite
-from .errors import InputError
-from .inputs import InputSequence, read_inputs
-from .plants import Plant, PlantFailure, make_plant  # noqa: F401 - make_plant: loop's name for it too
-from .reference import AxisReference
-from .rows import Rows
-from .schema import INPUT_UNITS, Scenario
-from .trajectory import POLICY_COLUMNS, Trajectory, column_names, column_units
+from .. import __version__
+from ..config import from_dict, to_dict
+from ..control.actuation import make_actuation
+from ..control.controller import make_axis_controller
+from ..control.reference import AxisReference
+from ..divergence import failure as _failure
+from ..divergence import left_bounds as _left_bounds
+from ..divergence import not_finite as _not_finite
+from ..errors import InputError
+from ..inputs import InputSequence, read_inputs
+from ..plants import Plant, PlantFailure, make_plant  # noqa: F401 - make_plant: loop's name for it too
+from ..rows import Rows
+from ..schema import INPUT_UNITS, Scenario
+from ..trajectory import POLICY_COLUMNS, Trajectory, column_names, column_units
 
 
 class ClosedLoop:
@@ -53,8 +53,8 @@ class ClosedLoop:
         self.pitch = make_axis_controller(c.kind, c.pitch, dt)
         self._measure = None  # an identified model's actuation takes the body state (ModelVoltages.measure)
         if scenario.plant.model != "standard":
-            from .actuation import ModelVoltages
-            from .trms import MODELS
+            from ..control.actuation import ModelVoltages
+            from ..trms import MODELS
 
             model = MODELS[scenario.plant.model]
             self.actuation = ModelVoltages(
@@ -154,7 +154,7 @@ def validate(scenario: Scenario, inputs: InputSequence | None = None) -> Scenari
         if not isinstance(inputs, InputSequence):
             raise InputError("inputs", f"must be an InputSequence or a CSV path, got {type(inputs).__name__}")
         if scenario.plant.actuation == "rotor" and scenario.plant.kind != "second-order":
-            from .trms import MODELS
+            from ..trms import MODELS
 
             tail_limit, main_limit = MODELS[scenario.plant.model].voltage_limits(scenario.params)
             inputs.check_limit(tail_limit, INPUT_UNITS["rotor"], main_limit)
@@ -162,7 +162,7 @@ def validate(scenario: Scenario, inputs: InputSequence | None = None) -> Scenari
 
 
 def make_conditions(scenario: Scenario, yaw0: float, pitch0: float, closed_loop: bool):
-    """(sensors, delay, disturbance) of smpid_mujoco.conditions, each None where the scenario has it off.
+    """(sensors, delay, disturbance) of smpid_mujoco.control.conditions, each None where the scenario has it off.
 
     Open loop (a replay) the sensors still measure (what a machine would log) and the disturbances push;
     the delay is the controller's and does not apply to given inputs.
@@ -171,7 +171,7 @@ def make_conditions(scenario: Scenario, yaw0: float, pitch0: float, closed_loop:
     measuring = s.measuring
     if not (measuring or s.delay or scenario.disturbance.active):
         return None, None, None  # the ideal loop: nothing of conditions is built (bit-identical runs)
-    from .conditions import Delay, Disturbance, Sensors
+    from ..control.conditions import Delay, Disturbance, Sensors
 
     sensors = Sensors(s, yaw0, pitch0, run.control_period, run.n_steps + 1) if measuring else None
     delay = Delay(s.delay) if s.delay and closed_loop else None
@@ -266,7 +266,7 @@ def simulate(
     Validates the scenario and the inputs first (InputError). A ``recorder`` is given
     the rows in chunks as the run goes (or all at the end) and the finished trajectory;
     without one nothing is logged. ``fuse=False`` runs the readable loop where the fused one
-    (smpid_mujoco.fused) would run: the same arrays, bit for bit (tests/test_fused.py).
+    (smpid_mujoco.engines.fused) would run: the same arrays, bit for bit (tests/test_fused.py).
     With ``spill_dir`` a long run keeps at most rows.SPILL_ROWS rows in memory: the rest go to an
     unnamed temporary file in that directory, and the trajectory's columns are read back from it
     one at a time (rows.SpilledColumns; the same values).

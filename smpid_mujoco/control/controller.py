@@ -19,7 +19,7 @@ controller measures x, forms e1, e2 and s with the integrals E_n, computes u_n
 with the gains k^_n, and then (``update``) advances every integral and gain by
 one forward-Euler step with the sample-n values. The output u is an angular
 acceleration (rad/s^2); turning it into plant inputs is the actuation step's job
-(:mod:`smpid_mujoco.actuation`). This module never imports mujoco or rerun.
+(:mod:`smpid_mujoco.control.actuation`). This module never imports mujoco or rerun.
 
 Options (all off by default, so the default is the paper's law):
 
@@ -42,8 +42,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from .kernels import law
-from .schema import CONTROLLERS, AxisControllerConfig
+from ..kernels import law
+from ..schema import CONTROLLERS, AxisControllerConfig
 
 __all__ = ["CONTROLLERS", "PID", "AxisControllerConfig", "SlidingModePID", "make_axis_controller"]
 

@@ -23,16 +23,16 @@ import math
 
 import mujoco
 
-from .actuation import RotorActuation, TorqueActuation
-from .controller import SlidingModePID
-from .divergence import failure as _failure
-from .divergence import left_bounds as _left_bounds
-from .divergence import not_finite as _not_finite
-from .kernels import law, mujoco_inputs
-from .kernels.actuation import actuate
-from .plants import mujoco_plant
-from .plants.base import PlantFailure
-from .plants.mujoco_plant import MujocoPlant
+from ..control.actuation import RotorActuation, TorqueActuation
+from ..control.controller import SlidingModePID
+from ..divergence import failure as _failure
+from ..divergence import left_bounds as _left_bounds
+from ..divergence import not_finite as _not_finite
+from ..kernels import law, mujoco_inputs
+from ..kernels.actuation import actuate
+from ..plants import mujoco_plant
+from ..plants.base import PlantFailure
+from ..plants.mujoco_plant import MujocoPlant
 
 
 def fused_loop(plant, policy):

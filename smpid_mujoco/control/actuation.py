@@ -42,10 +42,10 @@ from __future__ import annotations
 
 import math
 
-from .kernels import actuation as kernel
-from .kernels import identified
-from .params import TRMSParams
-from .schema import ACTUATIONS, InitialState
+from ..kernels import actuation as kernel
+from ..kernels import identified
+from ..params import TRMSParams
+from ..schema import ACTUATIONS, InitialState
 
 
 def _lag_mean(decay: float, h: float, tau: float) -> float:
