@@ -744,8 +744,8 @@ MUTANTS = [
     ),
     (
         M + "engines/batch_kernel.py",
-        "                    seen_pitch += noise[i, 1, step]\n",
-        "                    seen_pitch += noise[i, 0, step]\n",
+        "sensors, noise[i, 0, step], noise[i, 1, step], y_rs",
+        "sensors, noise[i, 0, step], noise[i, 0, step], y_rs",
         "lanes: the pitch noise read from the yaw stream",
         "test_batch",
     ),
@@ -758,8 +758,8 @@ MUTANTS = [
     ),
     (
         M + "envs/lanes.py",
-        "            seen_pitch += noise[i, 1, step]\n",
-        "            seen_pitch += noise[i, 0, step]\n",
+        "k[9]), noise[i, 0, step], noise[i, 1, step],",
+        "k[9]), noise[i, 0, step], noise[i, 0, step],",
         "vector environment: the pitch noise read from the yaw stream",
         "test_envs",
     ),
@@ -769,6 +769,13 @@ MUTANTS = [
         "        truncated[i] = not terminated[i] and step > n_steps[i]\n",
         "vector environment: an episode one step too long",
         "test_envs",
+    ),
+    (
+        M + "kernels/conditions.py",
+        "        seen_pitch += noise_pitch\n",
+        "        seen_pitch += noise_yaw\n",
+        "sensors: the pitch noise read from the yaw stream",
+        "test_conditions",
     ),
 ]
 

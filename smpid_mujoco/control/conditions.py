@@ -130,7 +130,10 @@ def rate_estimator(config: SensorsConfig, h: float):
 
 
 class Sensors:
-    """What the controller gets at each sample: measured angles and the rates it uses (module docstring)."""
+    """What the controller gets at each sample: measured angles and the rates it uses (module docstring).
+
+    ``row`` is kernels.conditions.SENSORS's row of constants and ``noise`` the drawn streams (None where off):
+    ``measure`` is kernels.conditions.measure on them, the estimators' states carried between samples."""
 
     def __init__(self, config: SensorsConfig, start_yaw: float, start_pitch: float, h: float, n_samples: int):
         c = config
@@ -145,18 +148,27 @@ class Sensors:
             for sigma, gen in ((c.noise_yaw, noise_yaw), (c.noise_pitch, noise_pitch))
         )
         self.rates = (rate_estimator(c, h), rate_estimator(c, h))
+        estimator = self.rates[0]
+        values = {"rate": float(kernel.RATE_CODES[c.rate]), "noise_yaw": float(self.noise[0] is not None),
+                  "noise_pitch": float(self.noise[1] is not None)}  # fmt: skip
+        for axis, e in zip(("yaw", "pitch"), self.encoders):
+            if e is not None:
+                values[f"enc_{axis}"], values[f"start_{axis}"] = e.resolution, e.start
+        if estimator is not None:
+            values["rate_h"], values["rate_c1"], values["rate_c2"] = estimator.constants
+        self.row = tuple(float(values.get(name, 0.0)) for name in kernel.SENSORS)
+        self.states = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))  # the yaw and pitch rate estimators' (started, s1, s2)
+        zeros = [0.0] * n_samples  # read where an axis has no noise (the row says it is off)
+        self._streams = tuple(n if n is not None else zeros for n in self.noise)
 
     def measure(self, k: int, yaw: float, pitch: float, yaw_rate: float, pitch_rate: float):
         """(yaw, pitch, yaw rate, pitch rate) as the controller gets them at sample k."""
-        out = []
-        for i, (angle, rate) in enumerate(((yaw, yaw_rate), (pitch, pitch_rate))):
-            encoder, noise, estimator = self.encoders[i], self.noise[i], self.rates[i]
-            y = angle if encoder is None else encoder(angle)
-            if noise is not None:
-                y += noise[k]
-            out.append((y, rate if estimator is None else estimator(y)))
-        (y_yaw, r_yaw), (y_pitch, r_pitch) = out
-        return y_yaw, y_pitch, r_yaw, r_pitch
+        noise_yaw, noise_pitch = self._streams
+        y, p, ry, rp, ys, ps = kernel.measure(
+            self.row, noise_yaw[k], noise_pitch[k], *self.states, yaw, pitch, yaw_rate, pitch_rate
+        )
+        self.states = (ys, ps)
+        return y, p, ry, rp
 
 
 class Delay:

@@ -42,6 +42,7 @@ from ..control.reference import AxisReference
 from ..divergence import failure, left_bounds, not_finite
 from ..kernels import standard
 from ..kernels.actuation import ROW as ACTUATION_ROW
+from ..kernels.conditions import SENSORS
 from ..kernels.law import LAW
 from ..plants.base import substeps
 from ..schema import Scenario
@@ -132,20 +133,12 @@ def _conditions(scenarios: list[Scenario], plants) -> tuple:
 def condition_row(s: Scenario, sensors, disturbance, noise: np.ndarray, dist: np.ndarray) -> list[float]:
     """One lane's row of batch_kernel.COND from its own conditions objects (conditions.Sensors, .Disturbance;
     None where off), their noise streams written into noise (2, samples) and dist (2, steps)."""
-    from ..kernels.conditions import RATE_CODES
-
     row = {"delay": float(s.sensors.delay)}
     if sensors is not None:
-        for j, (axis, encoder, stream) in enumerate(zip(AXES, sensors.encoders, sensors.noise)):
-            if encoder is not None:
-                row[f"enc_{axis}"], row[f"start_{axis}"] = encoder.resolution, encoder.start
+        row.update(zip(SENSORS, sensors.row))
+        for j, stream in enumerate(sensors.noise):
             if stream is not None:
-                row[f"noise_{axis}"] = 1.0
                 noise[j, : len(stream)] = stream
-        estimator = sensors.rates[0]
-        row["rate"] = float(RATE_CODES[s.sensors.rate])
-        if estimator is not None:
-            row["rate_h"], row["rate_c1"], row["rate_c2"] = estimator.constants
     if disturbance is not None:
         row["disturbed"] = 1.0
         for j, (prefix, axis) in enumerate((("dy", disturbance.yaw), ("dp", disturbance.pitch))):

@@ -18,10 +18,10 @@ import math
 # the serial controller's, compiled below
 from ..kernels import jit
 from ..kernels.actuation import actuate as _actuate
+from ..kernels.conditions import SENSORS
 from ..kernels.conditions import axis_moment as _axis_moment
 from ..kernels.conditions import delayed as _delayed
-from ..kernels.conditions import encoder as _encoder
-from ..kernels.conditions import estimate_rate as _estimate_rate
+from ..kernels.conditions import measure as _measure
 from ..kernels.identified import actuate as _model_actuate
 from ..kernels.identified import index as _index
 from ..kernels.identified import measured as _measured
@@ -51,10 +51,8 @@ REF = ("code", "offset", "amplitude", "period", "omega", "w", "a", "b", "c", "x0
 # resolutions (0: none) and zeros, noise on (its samples: the noise table), the rate estimator (code,
 # constants: kernels/conditions.py), the delay in samples, each disturbance's step, time, sine amplitude and
 # angular frequency (its noise: the dist table), and whether any disturbance is on
-COND = (
-    "enc_yaw", "enc_pitch", "start_yaw", "start_pitch", "noise_yaw", "noise_pitch", "rate", "rate_h",
-    "rate_c1", "rate_c2", "delay", "dy_step", "dy_time", "dy_amp", "dy_omega", "dp_step", "dp_time",
-    "dp_amp", "dp_omega", "disturbed",
+COND = SENSORS + (
+    "delay", "dy_step", "dy_time", "dy_amp", "dy_omega", "dp_step", "dp_time", "dp_amp", "dp_omega", "disturbed",
 )  # fmt: skip
 
 
@@ -136,8 +134,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         )
         iy_, iyr_, ip_, ipr_, _, _ = _index(code)
         k = cond[i]
-        rate_code, rate_h, rate_c1, rate_c2 = int(k[6]), k[7], k[8], k[9]
-        y_started = y_s1 = y_s2 = p_started = p_s1 = p_s2 = 0.0  # the rate estimators' states
+        sensors = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9])  # kernels.conditions.SENSORS
+        y_rs = p_rs = (0.0, 0.0, 0.0)  # the rate estimators' states
         head = 0
         delay_line = line[i, : 2 * int(k[10])]
         rows[i] = n_steps
@@ -169,21 +167,9 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
                 )
             seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = yaw, pitch, yaw_rate, pitch_rate
             if conditioned:  # what the controller sees (conditions.Sensors.measure)
-                if k[0] > 0.0:
-                    seen_yaw = _encoder(yaw, k[2], k[0])
-                if k[4] != 0.0:
-                    seen_yaw += noise[i, 0, step]
-                if k[1] > 0.0:
-                    seen_pitch = _encoder(pitch, k[3], k[1])
-                if k[5] != 0.0:
-                    seen_pitch += noise[i, 1, step]
-                if rate_code != 0:
-                    seen_yaw_rate, y_started, y_s1, y_s2 = _estimate_rate(
-                        rate_code, rate_h, rate_c1, rate_c2, y_started, y_s1, y_s2, seen_yaw
-                    )
-                    seen_pitch_rate, p_started, p_s1, p_s2 = _estimate_rate(
-                        rate_code, rate_h, rate_c1, rate_c2, p_started, p_s1, p_s2, seen_pitch
-                    )
+                seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, y_rs, p_rs = _measure(
+                    sensors, noise[i, 0, step], noise[i, 1, step], y_rs, p_rs, yaw, pitch, yaw_rate, pitch_rate
+                )
             v_yaw, ye1, ye2, ys, ylm = _output(
                 cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate
             )
@@ -315,23 +301,14 @@ def _mujoco_controls(
             )
         seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = yaw, pitch, yaw_rate, pitch_rate
         if conditioned:  # what the controller sees (conditions.Sensors.measure)
-            if c_i[0] > 0.0:
-                seen_yaw = _encoder(yaw, c_i[2], c_i[0])
-            if c_i[4] != 0.0:
-                seen_yaw += noise[i, 0, step]
-            if c_i[1] > 0.0:
-                seen_pitch = _encoder(pitch, c_i[3], c_i[1])
-            if c_i[5] != 0.0:
-                seen_pitch += noise[i, 1, step]
-            rate_code = int(c_i[6])
-            if rate_code != 0:
-                rs = rate_state[i]
-                seen_yaw_rate, rs[0, 0], rs[0, 1], rs[0, 2] = _estimate_rate(
-                    rate_code, c_i[7], c_i[8], c_i[9], rs[0, 0], rs[0, 1], rs[0, 2], seen_yaw
-                )
-                seen_pitch_rate, rs[1, 0], rs[1, 1], rs[1, 2] = _estimate_rate(
-                    rate_code, c_i[7], c_i[8], c_i[9], rs[1, 0], rs[1, 1], rs[1, 2], seen_pitch
-                )
+            rs = rate_state[i]
+            seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, y_rs, p_rs = _measure(
+                (c_i[0], c_i[1], c_i[2], c_i[3], c_i[4], c_i[5], c_i[6], c_i[7], c_i[8], c_i[9]),
+                noise[i, 0, step], noise[i, 1, step], (rs[0, 0], rs[0, 1], rs[0, 2]), (rs[1, 0], rs[1, 1], rs[1, 2]),
+                yaw, pitch, yaw_rate, pitch_rate,
+            )  # fmt: skip
+            rs[0, 0], rs[0, 1], rs[0, 2] = y_rs
+            rs[1, 0], rs[1, 1], rs[1, 2] = p_rs
         v_yaw, ye1, ye2, ys, ylm = _output(
             cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM], ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate
         )
@@ -410,9 +387,7 @@ if COMPILED:
     # kernels/standard.py's (their callees compiled with them); the RK4 step inlined: 15 % faster lanes
     _rk4, _torque_inputs = jit(_rk4, inline=True), jit(_torque_inputs)
     _constants, _row, _output, _update = (njit(cache=True)(f) for f in (_constants, _row, _output, _update))
-    _encoder, _estimate_rate, _delayed, _axis_moment = (
-        jit(f) for f in (_encoder, _estimate_rate, _delayed, _axis_moment)
-    )
+    _measure, _delayed, _axis_moment = (jit(f) for f in (_measure, _delayed, _axis_moment))
     _sample = jit(_sample)
     _model_actuate, _index, _measured = (jit(f) for f in (_model_actuate, _index, _measured))
     _model_rk4 = jit(_model_rk4, inline=True)

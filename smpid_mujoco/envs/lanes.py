@@ -90,24 +90,13 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
             and abs(yaw_rate) <= bounds[i, 1] and abs(pitch_rate) <= bounds[i, 1]
         )  # fmt: skip
         # ---- TRMSEnv._observation: the sensors at sample n, the references at t_n ----
-        seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = yaw, pitch, yaw_rate, pitch_rate
-        if k[0] > 0.0:
-            seen_yaw = conditions.encoder(yaw, k[2], k[0])
-        if k[4] != 0.0:
-            seen_yaw += noise[i, 0, step]
-        if k[1] > 0.0:
-            seen_pitch = conditions.encoder(pitch, k[3], k[1])
-        if k[5] != 0.0:
-            seen_pitch += noise[i, 1, step]
-        rate_code = int(k[6])
-        if rate_code != 0:
-            r = rate_state[i]
-            seen_yaw_rate, r[0, 0], r[0, 1], r[0, 2] = conditions.estimate_rate(
-                rate_code, k[7], k[8], k[9], r[0, 0], r[0, 1], r[0, 2], seen_yaw
-            )
-            seen_pitch_rate, r[1, 0], r[1, 1], r[1, 2] = conditions.estimate_rate(
-                rate_code, k[7], k[8], k[9], r[1, 0], r[1, 1], r[1, 2], seen_pitch
-            )
+        r = rate_state[i]
+        seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, ys, ps = conditions.measure(
+            (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9]), noise[i, 0, step], noise[i, 1, step],
+            (r[0, 0], r[0, 1], r[0, 2]), (r[1, 0], r[1, 1], r[1, 2]), yaw, pitch, yaw_rate, pitch_rate,
+        )  # fmt: skip
+        r[0, 0], r[0, 1], r[0, 2] = ys
+        r[1, 0], r[1, 1], r[1, 2] = ps
         t = step * dt[i]
         o = obs[i]
         o[0], o[1], o[2], o[3] = seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate
@@ -219,9 +208,7 @@ class TRMSVectorEnv(gym.vector.VectorEnv):
         L["noise"][i], L["dist"][i], L["line"][i], L["rate_state"][i] = 0.0, 0.0, 0.0, 0.0
         L["cond"][i] = condition_row(s, ep["sensors"], ep["disturbance"], L["noise"][i], L["dist"][i])
         if ep["sensors"] is not None:
-            for j, estimator in enumerate(ep["sensors"].rates):
-                if estimator is not None:
-                    L["rate_state"][i, j] = estimator.state
+            L["rate_state"][i] = ep["sensors"].states
         if ep["delay"] is not None:
             L["line"][i, : len(ep["delay"].line)], L["head"][i] = ep["delay"].line, ep["delay"].head
         for j, r in enumerate(ep["references"]):

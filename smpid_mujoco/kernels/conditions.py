@@ -14,6 +14,10 @@ from __future__ import annotations
 import math
 
 RATE_CODES = {"exact": 0, "difference": 1, "filtered": 2, "levant": 3}
+# the sensors' row of constants (conditions.Sensors.row; the lanes' table starts with it): each encoder's
+# resolution (0: none) and zero, whether each axis has noise, the rate estimator's code and constants
+SENSORS = ("enc_yaw", "enc_pitch", "start_yaw", "start_pitch", "noise_yaw", "noise_pitch", "rate", "rate_h",
+           "rate_c1", "rate_c2")  # fmt: skip
 
 
 def encoder(angle, start, resolution):
@@ -38,6 +42,27 @@ def estimate_rate(code, h, c1, c2, started, s1, s2, y):
         return d, 1.0, y, s2
     x = c1 * s2 + (1.0 - c1) * d  # the difference through exp(-w_c h) (filtered)
     return x, 1.0, y, x
+
+
+def measure(S, noise_yaw, noise_pitch, ys, ps, yaw, pitch, yaw_rate, pitch_rate):
+    """What the controller sees at a sample: (yaw, pitch, yaw rate, pitch rate) measured, and both rate
+    estimators' next states. S: the sensors' row (SENSORS order); noise_*: this sample's noise (read where the
+    row says the axis has it); ys, ps: the yaw and pitch estimators' states (started, s1, s2)."""
+    seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = yaw, pitch, yaw_rate, pitch_rate
+    if S[0] > 0.0:
+        seen_yaw = encoder(yaw, S[2], S[0])
+    if S[4] != 0.0:
+        seen_yaw += noise_yaw
+    if S[1] > 0.0:
+        seen_pitch = encoder(pitch, S[3], S[1])
+    if S[5] != 0.0:
+        seen_pitch += noise_pitch
+    code = int(S[6])
+    if code != 0:
+        seen_yaw_rate, y0, y1, y2 = estimate_rate(code, S[7], S[8], S[9], ys[0], ys[1], ys[2], seen_yaw)
+        seen_pitch_rate, p0, p1, p2 = estimate_rate(code, S[7], S[8], S[9], ps[0], ps[1], ps[2], seen_pitch)
+        ys, ps = (y0, y1, y2), (p0, p1, p2)
+    return seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, ys, ps
 
 
 def delayed(line, head, u_tail, u_main):
