@@ -169,8 +169,8 @@ MUTANTS = [
     ),
     (
         M + "kernels/actuation.py",
-        "        m_yaw += cross_reaction(kc, T0, Tp, tau1, lag)\n",
-        "        m_yaw -= cross_reaction(kc, T0, Tp, tau1, lag)\n",
+        "        m_yaw += cross_mean(kc, T0, Tp, cr_motor_mean, cr_lag_mean, c, d, a, cr_lag)\n",
+        "        m_yaw -= cross_mean(kc, T0, Tp, cr_motor_mean, cr_lag_mean, c, d, a, cr_lag)\n",
         "cross-reaction feed-forward with the wrong sign",
         "test_models_and_options",
     ),

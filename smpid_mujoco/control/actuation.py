@@ -93,15 +93,12 @@ class CrossReactionModel:
         """
         c, d, a = self._targets(u_main)
         p = self.p
-        tau1 = c + d * self.motor_mean
-        lag = c + a * self.motor_mean + (self.lag - c - a) * self.lag_mean
-        return kernel.cross_reaction(p.kc, p.T0, p.Tp, tau1, lag)
+        return kernel.cross_mean(p.kc, p.T0, p.Tp, self.motor_mean, self.lag_mean, c, d, a, self.lag)
 
     def advance(self, u_main: float) -> None:
         """Propagate over one control period with ``u_main`` held."""
         c, d, a = self._targets(u_main)
-        self.lag = c + a * self.motor_decay + (self.lag - c - a) * self.lag_decay
-        self.tau1 = c + d * self.motor_decay
+        self.tau1, self.lag = kernel.cross_next(self.motor_decay, self.lag_decay, c, d, a, self.lag)
 
 
 class MotorModel:

@@ -51,6 +51,18 @@ def cross_targets(rotor, a1, b1, gain, t_m, Tp, tau1, u_main):
     return c, d, (d * t_m / (t_m - Tp) if t_m != Tp else 0.0)
 
 
+def cross_mean(kc, T0, Tp, motor_mean, lag_mean, c, d, a, lag):
+    """The mean of MR over a step toward (c, d, A) (cross_targets) from the lag L, inputs held: with
+    tau1(t) = c + d e^{-t/T} and L(t) = c + A e^{-t/T} + (L - c - A) e^{-t/Tp}, each exponential's mean weight
+    (motor_mean, lag_mean: actuation._lag_mean) in the cross-reaction."""
+    return cross_reaction(kc, T0, Tp, c + d * motor_mean, c + a * motor_mean + (lag - c - a) * lag_mean)
+
+
+def cross_next(motor_decay, lag_decay, c, d, a, lag):
+    """The cross-reaction model's (tau1, L) one step on toward (c, d, A), exactly for held inputs."""
+    return c + d * motor_decay, c + a * motor_decay + (lag - c - a) * lag_decay
+
+
 def actuate(R, v_yaw, v_pitch, pitch, main_tau, tail_tau, cr_tau1, cr_lag):
     """The plant's inputs for the controllers' outputs at the measured pitch: (u_tail, u_main, tail
     saturated, main saturated) and the state one step on (main_tau, tail_tau, cr_tau1, cr_lag). Pitch
@@ -94,11 +106,8 @@ def actuate(R, v_yaw, v_pitch, pitch, main_tau, tail_tau, cr_tau1, cr_lag):
         u_main, sat_main = motor_voltage(main_tau, main_lag, tc, tau, main_gain, u_max)
     if cross != 0.0:
         c, d, a = cross_targets(rotor != 0.0, a1, b1, main_gain, main_lag, Tp, cr_tau1, u_main)
-        tau1 = c + d * cr_motor_mean
-        lag = c + a * cr_motor_mean + (cr_lag - c - a) * cr_lag_mean
-        m_yaw += cross_reaction(kc, T0, Tp, tau1, lag)
-        cr_lag = c + a * cr_motor_decay + (cr_lag - c - a) * cr_lag_decay
-        cr_tau1 = c + d * cr_motor_decay
+        m_yaw += cross_mean(kc, T0, Tp, cr_motor_mean, cr_lag_mean, c, d, a, cr_lag)
+        cr_tau1, cr_lag = cross_next(cr_motor_decay, cr_lag_decay, c, d, a, cr_lag)
     if rotor == 0.0:
         return m_yaw, m_pitch, False, False, main_tau, tail_tau, cr_tau1, cr_lag
     tau = inverse_moment_curve(m_yaw, a2, b2)
