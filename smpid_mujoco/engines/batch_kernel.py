@@ -31,8 +31,6 @@ from ..kernels.law import output as _output
 from ..kernels.law import update as _update
 from ..kernels.mujoco_inputs import inputs as _inputs
 from ..kernels.reference import sample as _sample
-from ..kernels.rotor import inverse_moment_curve as _inverse
-from ..kernels.rotor import moment_curve as _moment
 from ..kernels.standard import rk4 as _rk4
 from ..kernels.standard import torque_inputs as _torque_inputs
 
@@ -383,7 +381,6 @@ python_lanes, python_mujoco_controls = _lanes, _mujoco_controls
 if COMPILED:
     _inputs, _step_row = jit(_inputs), njit(cache=True)(_step_row)
     _write_inputs = njit(cache=True)(_write_inputs)
-    _inverse, _moment = njit(cache=True)(_inverse), njit(cache=True)(_moment)  # first: the functions below call them
     # kernels/standard.py's (their callees compiled with them); the RK4 step inlined: 15 % faster lanes
     _rk4, _torque_inputs = jit(_rk4, inline=True), jit(_torque_inputs)
     _constants, _row, _output, _update = (njit(cache=True)(f) for f in (_constants, _row, _output, _update))
