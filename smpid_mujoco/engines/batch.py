@@ -1,18 +1,20 @@
 """Many runs in lockstep: the loop over lanes (the analytic part of the batch engine).
 
-One kernel runs the lanes: smpid_mujoco/batch_kernel.py, lane after lane, calling the serial code's own
-functions (the law: kernels/law.py) — compiled by numba where it is installed (the ``batch`` extra),
+One kernel runs the lanes: engines/batch_kernel.py, lane after lane, calling the serial code's own
+functions (kernels/: the law, the actuations, each model, the conditions, the references) — compiled by
+numba where it is installed (the ``batch`` extra),
 else the same functions as plain Python (``kernel="python"`` asks for that: slow, the same numbers).
 tests/test_batch.py pins every lane to its serial run.
 
 The lanes of a batch are runs of one shape — the same steps, control period, physics step, actuation and
-friction law — that may differ in everything else numeric: parameter set, initial state, set-points and
-every setting of the law. Each step does what :func:`smpid_mujoco.engines.loop.simulate` does for one run, on
-arrays: observe, check the bounds, the reference, what the sensors see, the two axes' law
-(controller.SlidingModePID.output), the actuation (actuation.TorqueActuation / RotorActuation.apply), the
-law's update, the delay line and the disturbances, then the standard model's RK4 substeps
-(plants.analytic.AnalyticPlant), every expression in the same order as there, so lane i equals the serial
-run of its scenario bit for bit (tests/test_batch.py).
+friction law — that may differ in everything else: the TRMS model and its parameter set, initial state,
+references, conditions and every setting of the controller. Each step does what
+:func:`smpid_mujoco.engines.loop.simulate` does for one run, on arrays: observe, check the bounds, the
+reference, what the sensors see, the two axes' law (controller.SlidingModePID.output), the actuation
+(actuation.TorqueActuation / RotorActuation.apply), the law's update, the delay line and the
+disturbances, then the model's RK4 substeps (plants.analytic.AnalyticPlant, plants.model_plant.ModelPlant),
+every expression in the same order as there, so lane i equals the serial run of its scenario bit for bit
+(tests/test_batch.py).
 A lane that leaves its bounds (or whose plant fails: MuJoCo-free here, a math domain error on an
 infinite angle) stops being recorded at that step; the others go on.
 
