@@ -110,12 +110,15 @@ class AnalyticPlant:
             self._u1, self._u2 = u_main, u_tail
         else:  # the rotors give the moments at once; MR takes the lead term's impulse
             x = standard.torque_inputs(self._P, u_main, u_tail, x)
+        self._x = list(self._integrate(x, substeps(dt, self.physics_step)))
+
+    def _integrate(self, x, n: int):
+        """n RK4 steps of the model with the inputs held (kernels/standard.py's step)."""
         P, rotor, friction, vs = self._P, self._rotor_mode, self._friction_code, self.friction_velocity
-        u1, u2, d_yaw, d_pitch = self._u1, self._u2, self._d_yaw, self._d_pitch
-        h = self.physics_step
-        for _ in range(substeps(dt, h)):
-            x, _ = standard.rk4(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x, h)  # kernels/standard.py
-        self._x = list(x)
+        u1, u2, d_yaw, d_pitch, h = self._u1, self._u2, self._d_yaw, self._d_pitch, self.physics_step
+        for _ in range(n):
+            x, _ = standard.rk4(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x, h)
+        return x
 
     def disturb(self, yaw_moment: float, pitch_moment: float) -> None:
         self._d_yaw, self._d_pitch = yaw_moment, pitch_moment

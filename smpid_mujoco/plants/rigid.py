@@ -31,12 +31,11 @@ from dataclasses import asdict, dataclass
 import mujoco
 import numpy as np
 
-from ..kernels import standard
 from ..model import compile_model
 from ..params import TRMSParams
 from ..schema import RigidTerms
 from .analytic import AnalyticPlant
-from .base import rk4_step, substeps
+from .base import rk4_step
 
 
 @dataclass(frozen=True)
@@ -167,19 +166,15 @@ class RigidBodyPlant(AnalyticPlant):
         det = m11 * m22 - m12 * m12
         return (dpsi, (m11 * q_psi - m12 * q_phi) / det, dphi, (m22 * q_phi - m12 * q_psi) / det, dtau1, dtau2, dmr)
 
-    def step(self, u_tail: float, u_main: float, dt: float) -> None:
-        """AnalyticPlant.step with this plant's right-hand side (its own equations, RK4 of plants.base)."""
-        x = self._x
-        if self._rotor_mode:
-            self._u1, self._u2 = u_main, u_tail
-        else:  # the rotors give the moments at once; MR takes the lead term's impulse
-            x = standard.torque_inputs(self._P, u_main, u_tail, x)
+    def _integrate(self, x, n: int):
+        """n RK4 steps of this plant's own right-hand side (plants.base.rk4_step), the inputs held: the rest of
+        AnalyticPlant.step (torque actuation's held rotors, the inputs) is the standard model's."""
         u1, u2 = self._u1, self._u2
         f = lambda s: self.derivatives(s, u1, u2)  # noqa: E731
         h = self.physics_step
-        for _ in range(substeps(dt, h)):
+        for _ in range(n):
             x = rk4_step(f, x, h)
-        self._x = list(x)
+        return x
 
     def describe(self) -> dict:
         d = super().describe()
