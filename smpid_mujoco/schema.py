@@ -256,7 +256,7 @@ class ReferenceConfig:
 class SensorsConfig:
     """What the controller sees: encoders, measurement noise, the rate estimate, the computation delay.
 
-    Off by default (ideal: the plant's exact angles and rates, at once). smpid_mujoco/conditions.py.
+    Off by default (ideal: the plant's exact angles and rates, at once). smpid_mujoco/control/conditions.py.
     """
 
     encoder_counts_yaw: int = setting(
@@ -323,7 +323,7 @@ class AxisDisturbanceConfig:
 
 @dataclass(frozen=True)
 class DisturbanceConfig:
-    """External moments on the axes, the same on every plant at every step (smpid_mujoco/conditions.py)."""
+    """External moments on the axes, the same on every plant at every step (smpid_mujoco/control/conditions.py)."""
 
     yaw: AxisDisturbanceConfig = AxisDisturbanceConfig()
     pitch: AxisDisturbanceConfig = AxisDisturbanceConfig()

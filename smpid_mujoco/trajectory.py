@@ -70,7 +70,7 @@ POLICY_COLUMNS: tuple[tuple[str, str], ...] = (
     ("sat_tail", "1"),
     ("sat_main", "1"),
 )
-# the real-machine conditions (smpid_mujoco/conditions.py): what the controller saw, the rates it used, the
+# the real-machine conditions (smpid_mujoco/control/conditions.py): what the controller saw, the rates it used, the
 # external moments applied and the command it computed (u_tail, u_main are what the plant got: the command
 # of delay samples earlier). With the conditions off: the true angles and rates, zero moments, u itself.
 CONDITION_COLUMNS: tuple[tuple[str, str], ...] = (

@@ -1,4 +1,4 @@
-"""The fused loop (smpid_mujoco/fused.py) is the readable loop, bit for bit, on every option of the law.
+"""The fused loop (smpid_mujoco/engines/fused.py) is the readable loop, bit for bit, on every option of the law.
 
 It calls the law's and the actuation's kernels and repeats MujocoPlant's step in one loop; each case here
 runs a scenario both ways (simulate(..., fuse=False) is the readable loop)

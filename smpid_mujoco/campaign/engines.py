@@ -3,7 +3,7 @@
 - ``serial``: this process, one run after another (tests, debugging).
 - ``batch``: a pool of worker processes, tasks of a shard or of an equal share of the runs per worker,
   whichever is smaller, whose
-  runs go through smpid_mujoco.engines.batch in lockstep where they can (smpid_mujoco/batch.py: batchable,
+  runs go through smpid_mujoco.engines.batch in lockstep where they can (smpid_mujoco/engines/batch.py: batchable,
   mujoco_batchable), the rest one by one.
   Its lanes equal the serial runs bit for bit (compiled or not, they run the serial code's own
   functions: smpid_mujoco/kernels/), so its table equals the others'.

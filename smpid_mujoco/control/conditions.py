@@ -1,6 +1,6 @@
 """Real-machine conditions: what the controller sees, when its command acts, and what pushes the plant.
 
-They sit between the plant and the controller in the loop (smpid_mujoco/loop.py); the controller never
+They sit between the plant and the controller in the loop (smpid_mujoco/engines/loop.py); the controller never
 learns whether its inputs are exact. All are off by default, and then the loop does not build them: the
 paper's scenario is bit-identical with or without this module.
 

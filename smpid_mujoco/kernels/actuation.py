@@ -1,7 +1,7 @@
 """The standard model's actuation at one control step: the controllers' outputs to axis moments or motor
 voltages, with the gravity and cross-reaction feed-forwards and motor-lag compensation.
 
-The formulas and why are smpid_mujoco/actuation.py's docstring (its classes are checked wrappers over
+The formulas and why are smpid_mujoco/control/actuation.py's docstring (its classes are checked wrappers over
 these functions; the fused MuJoCo loop and the lanes call them too). ``R`` is one actuation's row of
 constants in ROW order (actuation._Actuation.row builds it); the state — the main and tail motors' rotor
 values and the cross-reaction model's (tau1, L) — goes in and comes out.

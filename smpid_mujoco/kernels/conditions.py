@@ -1,6 +1,6 @@
 """The real-machine conditions at one control sample: encoder, rate estimators, delay line, disturbance.
 
-The formulas and their sources are smpid_mujoco/conditions.py's docstring (which wraps these functions in
+The formulas and their sources are smpid_mujoco/control/conditions.py's docstring (which wraps these functions in
 checked classes for the serial loop); the batch engine's lanes call the same functions compiled. A rate
 estimator's state is three floats ``(started, s1, s2)`` — difference: (started, last y, -), filtered:
 (started, last y, x), levant: (started, z0, z1) — and its constants three floats ``(h, c1, c2)`` — filtered:

@@ -1,6 +1,6 @@
 """A reference at one sample: the waveform and its derivatives, and the C^2 prefilter's exact step.
 
-The formulas and their derivation are smpid_mujoco/reference.py's docstring (AxisReference wraps these
+The formulas and their derivation are smpid_mujoco/control/reference.py's docstring (AxisReference wraps these
 functions for the serial loop; the batch engine's lanes call them compiled). Waveform codes: WAVEFORMS.
 """
 

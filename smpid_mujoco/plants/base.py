@@ -10,7 +10,7 @@ asks which backend it drives:
   it raises :class:`PlantFailure` when the plant cannot go on (MuJoCo's
   warnings, a math domain error) instead of returning a state it did not reach;
 - ``disturb(yaw_moment, pitch_moment)`` sets external axis moments [N*m], added to the axis equations
-  from the next ``step`` on until set again (zero at construction; smpid_mujoco/conditions.py);
+  from the next ``step`` on until set again (zero at construction; smpid_mujoco/control/conditions.py);
 - ``observe()`` returns ``(yaw, pitch, yaw_rate, pitch_rate)`` as floats;
 - ``internal()`` returns the values named by ``internal_names``;
 - ``describe()`` is what goes into a result's ``meta``.
