@@ -777,6 +777,13 @@ MUTANTS = [
         "sensors: the pitch noise read from the yaw stream",
         "test_conditions",
     ),
+    (
+        M + "kernels/bounds.py",
+        "abs(yaw) <= max_angle and abs(pitch) <= max_angle and",
+        "abs(yaw) <= max_angle and abs(pitch) <= max_rate and",
+        "the bound check: pitch held to the rate bound",
+        "test_kernels",
+    ),
 ]
 
 

@@ -215,3 +215,17 @@ def test_the_actuation_mujoco_inputs_and_episode_kernels_compiled_are_the_plain_
         args = (1.0, 0.5, 0.01, float(a[0]), float(a[1]), 0.3, -0.7)
         assert reward(*args) == episode.reward(*args)
     assert episode.reward(1.0, 1.0, 1.0, math.inf, 0.0, 0.0, 0.0) == -1e6  # still a number
+
+
+def test_the_bound_check_compiled_is_the_plain_one_and_refuses_nan():
+    from smpid_mujoco.kernels.bounds import within
+
+    compiled = jit(within)
+    rng = np.random.default_rng(15)
+    for state in rng.normal(0, 2, (300, 4)):
+        args = (1.5, 3.0, *(float(v) for v in state))
+        assert compiled(*args) == within(*args)
+    assert within(1.0, 2.0, 1.0, -1.0, 2.0, -2.0)  # on the bound is inside
+    assert not within(1.0, 2.0, 0.0, 1.0 + 1e-12, 0.0, 0.0)  # pitch is held to the angle bound
+    assert not within(1.0, 2.0, 0.0, 0.0, 0.0, 2.0 + 1e-12)
+    assert not within(1.0, 2.0, 0.0, 0.0, math.nan, 0.0) and not compiled(1.0, 2.0, 0.0, 0.0, math.nan, 0.0)

@@ -18,6 +18,7 @@ import math
 # the serial controller's, compiled below
 from ..kernels import jit
 from ..kernels.actuation import actuate as _actuate
+from ..kernels.bounds import within as _within
 from ..kernels.conditions import SENSORS
 from ..kernels.conditions import axis_moment as _axis_moment
 from ..kernels.conditions import delayed as _delayed
@@ -145,12 +146,7 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
                 yaw, pitch, yaw_rate, pitch_rate = phi, psi, dphi, dpsi
             else:  # ModelPlant.observe
                 yaw, pitch, yaw_rate, pitch_rate = xm[iy_], xm[ip_] - m_rest, xm[iyr_], xm[ipr_]
-            if not (
-                abs(yaw) <= max_angle
-                and abs(pitch) <= max_angle
-                and abs(yaw_rate) <= max_rate
-                and abs(pitch_rate) <= max_rate
-            ):
+            if not _within(max_angle, max_rate, yaw, pitch, yaw_rate, pitch_rate):
                 rows[i] = step
                 status[i] = 1
                 at[i, 0], at[i, 1], at[i, 2], at[i, 3] = yaw, pitch, yaw_rate, pitch_rate
@@ -258,10 +254,7 @@ def _mujoco_controls(
         k = K[i]
         yaw, pitch, yaw_rate, pitch_rate = qpos[i, qy], qpos[i, qp], qvel[i, vy], qvel[i, vp]
         max_angle, max_rate = k[0], k[1]
-        if not (
-            abs(yaw) <= max_angle and abs(pitch) <= max_angle and abs(yaw_rate) <= max_rate
-            and abs(pitch_rate) <= max_rate
-        ):  # fmt: skip
+        if not _within(max_angle, max_rate, yaw, pitch, yaw_rate, pitch_rate):
             rows[i] = step
             status[i] = 1
             at[i, 0], at[i, 1], at[i, 2], at[i, 3] = yaw, pitch, yaw_rate, pitch_rate
@@ -384,7 +377,7 @@ if COMPILED:
     # kernels/standard.py's (their callees compiled with them); the RK4 step inlined: 15 % faster lanes
     _rk4, _torque_inputs = jit(_rk4, inline=True), jit(_torque_inputs)
     _constants, _row, _output, _update = (njit(cache=True)(f) for f in (_constants, _row, _output, _update))
-    _measure, _delayed, _axis_moment = (jit(f) for f in (_measure, _delayed, _axis_moment))
+    _measure, _delayed, _axis_moment, _within = (jit(f) for f in (_measure, _delayed, _axis_moment, _within))
     _sample = jit(_sample)
     _model_actuate, _index, _measured = (jit(f) for f in (_model_actuate, _index, _measured))
     _model_rk4 = jit(_model_rk4, inline=True)

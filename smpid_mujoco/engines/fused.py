@@ -30,6 +30,7 @@ from ..divergence import left_bounds as _left_bounds
 from ..divergence import not_finite as _not_finite
 from ..kernels import law, mujoco_inputs
 from ..kernels.actuation import actuate
+from ..kernels.bounds import within
 from ..plants import mujoco_plant
 from ..plants.base import PlantFailure
 from ..plants.mujoco_plant import MujocoPlant
@@ -93,12 +94,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
         q, v = seen if seen is not None else (qpos.tolist(), qvel.tolist())  # MujocoPlant.observe
         seen = None
         yaw, pitch, yaw_rate, pitch_rate = q[qy], q[qp], v[vy], v[vp]
-        if not (
-            abs(yaw) <= max_angle
-            and abs(pitch) <= max_angle
-            and abs(yaw_rate) <= max_rate
-            and abs(pitch_rate) <= max_rate
-        ):
+        if not within(max_angle, max_rate, yaw, pitch, yaw_rate, pitch_rate):
             diverged = _left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
             seen = (q, v)
             break

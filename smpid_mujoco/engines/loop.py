@@ -35,6 +35,7 @@ from ..divergence import left_bounds as _left_bounds
 from ..divergence import not_finite as _not_finite
 from ..errors import InputError
 from ..inputs import InputSequence, read_inputs
+from ..kernels.bounds import within
 from ..plants import Plant, PlantFailure, make_plant  # noqa: F401 - make_plant: loop's name for it too
 from ..rows import Rows
 from ..schema import INPUT_UNITS, Scenario
@@ -200,13 +201,7 @@ def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
     for n in range(n_steps + 1):
         t = n * dt
         yaw, pitch, yaw_rate, pitch_rate = observe()
-        # One chained comparison per quantity; it is False for NaN too.
-        if not (
-            abs(yaw) <= max_angle
-            and abs(pitch) <= max_angle
-            and abs(yaw_rate) <= max_rate
-            and abs(pitch_rate) <= max_rate
-        ):
+        if not within(max_angle, max_rate, yaw, pitch, yaw_rate, pitch_rate):
             diverged = _left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
             break
         if n == n_steps:

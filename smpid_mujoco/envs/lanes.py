@@ -27,6 +27,7 @@ from ..engines.batch import condition_row
 from ..engines.batch_kernel import COND, REF
 from ..errors import InputError
 from ..kernels import conditions, episode, identified, jit, reference, standard
+from ..kernels.bounds import within
 from .trms import TRMSEnv
 
 AXES = ("yaw", "pitch")
@@ -85,10 +86,7 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
         if not failed:
             step += 1
             n[i] = step
-        left = not (
-            abs(yaw) <= bounds[i, 0] and abs(pitch) <= bounds[i, 0]
-            and abs(yaw_rate) <= bounds[i, 1] and abs(pitch_rate) <= bounds[i, 1]
-        )  # fmt: skip
+        left = not within(bounds[i, 0], bounds[i, 1], yaw, pitch, yaw_rate, pitch_rate)
         # ---- TRMSEnv._observation: the sensors at sample n, the references at t_n ----
         r = rate_state[i]
         seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, ys, ps = conditions.measure(

@@ -35,7 +35,7 @@ from ..divergence import failure, left_bounds
 from ..engines.loop import make_conditions, make_plant, simulate
 from ..errors import InputError
 from ..inputs import InputSequence
-from ..kernels import episode
+from ..kernels import bounds, episode
 from ..plants.base import PlantFailure
 from ..scenarios import load
 from ..schema import PLANTS, Scenario
@@ -184,10 +184,9 @@ class TRMSEnv(gym.Env):
             self._n = n = n + 1
             t = n * dt
         yaw, pitch, yaw_rate, pitch_rate = self._plant.observe()
-        if diverged is None and not (
-            abs(yaw) <= run.max_abs_angle and abs(pitch) <= run.max_abs_angle
-            and abs(yaw_rate) <= run.max_abs_rate and abs(pitch_rate) <= run.max_abs_rate
-        ):  # fmt: skip
+        if diverged is None and not bounds.within(
+            run.max_abs_angle, run.max_abs_rate, yaw, pitch, yaw_rate, pitch_rate
+        ):
             diverged = left_bounds(run, t, n, yaw, pitch, yaw_rate, pitch_rate)
         obs, state = self._observation()
         w = self.reward_weights
