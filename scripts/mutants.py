@@ -511,10 +511,10 @@ MUTANTS = [
         "test_batch",
     ),
     (
-        M + "engines/batch_kernel.py",
+        M + "kernels/step.py",
         "yE, yri, ye1, ye2, ys, ry, sat_tail)",
         "yE, yri, ye1, ye2, ys, ry, sat_main)",
-        "batch kernel: yaw's law frozen by the main motor's saturation",
+        "lanes' control step: yaw's law frozen by the main motor's saturation",
         "test_batch",
     ),
     (
@@ -743,10 +743,10 @@ MUTANTS = [
         "test_trms_models",
     ),
     (
-        M + "engines/batch_kernel.py",
-        "sensors, noise[i, 0, step], noise[i, 1, step], y_rs",
-        "sensors, noise[i, 0, step], noise[i, 0, step], y_rs",
-        "lanes: the pitch noise read from the yaw stream",
+        M + "kernels/step.py",
+        "sensors, noise[0], noise[1], y_rate",
+        "sensors, noise[0], noise[0], y_rate",
+        "lanes' control step: the pitch noise read from the yaw stream",
         "test_batch",
     ),
     (

@@ -229,3 +229,42 @@ def test_the_bound_check_compiled_is_the_plain_one_and_refuses_nan():
     assert not within(1.0, 2.0, 0.0, 1.0 + 1e-12, 0.0, 0.0)  # pitch is held to the angle bound
     assert not within(1.0, 2.0, 0.0, 0.0, 0.0, 2.0 + 1e-12)
     assert not within(1.0, 2.0, 0.0, 0.0, math.nan, 0.0) and not compiled(1.0, 2.0, 0.0, 0.0, math.nan, 0.0)
+
+
+def test_the_control_step_compiled_is_the_plain_one_bit_for_bit():
+    """kernels/step.py's control step — what both lane engines run between plant steps — on random law
+    rows and states, both actuations and an identified model's, sensors (every rate estimator), a delay
+    line and the disturbances on or off. What it computes is held to the serial loop's objects by
+    test_batch.py (every lane equals its serial run)."""
+    from smpid_mujoco.control.actuation import make_actuation
+    from smpid_mujoco.kernels import step
+    from smpid_mujoco.params import TRMSParams
+    from smpid_mujoco.trms import MODELS
+
+    rng = np.random.default_rng(16)
+    control = jit(step.control)
+    assert control is not step.control
+    model = MODELS["tastemirov2017"]
+    code, K = model.kernel, model.constants(model.params_class())
+    rows = _random_rows(rng, 60)
+    for n in range(60):
+        kind = ("torque", "rotor")[n % 2]
+        R = make_actuation(kind, TRMSParams(), 0.02, 0.07, gravity=bool(n % 3), cross_reaction=bool(n % 5),
+                           lag_compensation=0.3 * (n % 4 == 0)).row  # fmt: skip
+        rate = float(n % 4)
+        sensors = (4096.0 * (n % 2), 2048.0, 0.1, -0.2, 1e-3, 2e-3, rate, 1e-3, 50.0, 0.0)
+        delay = n % 3
+        line = np.array(rng.normal(0, 1, 2 * delay))
+        line_copy = line.copy()
+        disturbance = (0.01, 0.5, 0.02, 3.0, -0.01, 0.2, 0.0, 1.0, float(n % 2))
+        args = (
+            rows[n], rows[-n - 1], tuple(float(v) for v in rng.normal(0, 1, 6)),
+            tuple(float(v) for v in rng.normal(0, 1, 6)), (0.1, 0.0, 0.0), (-0.2, 0.1, 0.0), bool(n % 3),
+            sensors, (1e-3, -2e-3), (0.0, 0.0, 0.0), (0.1, 0.2, 0.3), code * (n % 5 == 0), np.array(K),
+            (0.02, 0.06, 1.0, 1.0, 0.0), (0.0,) * 6, R, (0.1, 0.2, 0.0, 0.0), 1e-3, delay, line, 0, disturbance,
+            0.6, (0.3, -0.1), tuple(float(v) for v in rng.normal(0, 0.3, 4)),
+        )  # fmt: skip
+        a = step.control(*args)
+        b = control(*args[:19], line_copy, *args[20:])
+        assert a == b, n
+        assert np.array_equal(line, line_copy)

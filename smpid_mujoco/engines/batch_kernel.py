@@ -17,23 +17,17 @@ import math
 # the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
 # the serial controller's, compiled below
 from ..kernels import jit
-from ..kernels.actuation import actuate as _actuate
 from ..kernels.bounds import within as _within
 from ..kernels.conditions import SENSORS
 from ..kernels.conditions import axis_moment as _axis_moment
-from ..kernels.conditions import delayed as _delayed
-from ..kernels.conditions import measure as _measure
-from ..kernels.identified import actuate as _model_actuate
 from ..kernels.identified import index as _index
-from ..kernels.identified import measured as _measured
 from ..kernels.identified import rk4 as _model_rk4
 from ..kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
-from ..kernels.law import output as _output
-from ..kernels.law import update as _update
 from ..kernels.mujoco_inputs import inputs as _inputs
 from ..kernels.reference import sample as _sample
 from ..kernels.standard import rk4 as _rk4
 from ..kernels.standard import torque_inputs as _torque_inputs
+from ..kernels.step import control as _control
 
 try:
     from numba import njit
@@ -106,12 +100,12 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         cy, cp = _constants(law[0, i]), _constants(law[1, i])
         psi, dpsi, phi, dphi, tau1, tau2, mr = x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5], x0[i, 6]
         max_angle, max_rate = bounds[i, 0], bounds[i, 1]
-        ykp, ykd, yki, yE, yri, ylm = cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM]
-        pkp, pkd, pki, pE, pri, plm = cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM]
+        y_law = (cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM])  # the law's states (kernels.step.control)
+        p_law = (cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM])
         ry, ry_d, ry_dd = refs[0, i, 0], refs[0, i, 1], refs[0, i, 2]
         rp, rp_d, rp_dd = refs[1, i, 0], refs[1, i, 1], refs[1, i, 2]
         R = _row(act[i])
-        mt, tt, ct, cl = act_state[i, 0], act_state[i, 1], act_state[i, 2], act_state[i, 3]
+        a_s = (act_state[i, 0], act_state[i, 1], act_state[i, 2], act_state[i, 3])
         Ry, Rp = ref_table[0, i], ref_table[1, i]
         yx1 = yx2 = yx3 = Ry[9]
         px1 = px2 = px3 = Rp[9]
@@ -123,23 +117,19 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         Kl = Km[i]
         xm = (xm0[i, 0], xm0[i, 1], xm0[i, 2], xm0[i, 3], xm0[i, 4], xm0[i, 5])
         est = (xm0[i, 6], xm0[i, 7], xm0[i, 8], xm0[i, 9], xm0[i, 10], xm0[i, 11])
-        m_iy, m_ip, m_gravity, m_cross, m_lag, m_rest = (
-            mact[i, 0],
-            mact[i, 1],
-            mact[i, 2],
-            mact[i, 3],
-            mact[i, 4],
-            mact[i, 5],
-        )
+        m_act = (mact[i, 0], mact[i, 1], mact[i, 2], mact[i, 3], mact[i, 4])
+        m_rest = mact[i, 5]
         iy_, iyr_, ip_, ipr_, _, _ = _index(code)
         k = cond[i]
         sensors = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9])  # kernels.conditions.SENSORS
         y_rs = p_rs = (0.0, 0.0, 0.0)  # the rate estimators' states
         head = 0
-        delay_line = line[i, : 2 * int(k[10])]
+        delay = int(k[10])
+        delay_line = line[i, : 2 * delay]
+        disturbance = (k[11], k[12], k[13], k[14], k[15], k[16], k[17], k[18], k[19])
+        disturbed = conditioned and k[19] != 0.0
         rows[i] = n_steps
         status[i] = 0
-        r = rec[i]
         kept = (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
         for step in range(n_steps + 1):
             if code == 0:
@@ -159,42 +149,20 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
                 rp, rp_d, rp_dd, px1, px2, px3 = _reference(
                     Rp, times[1, i], values[1, i], npi, step * dt, px1, px2, px3
                 )
-            seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = yaw, pitch, yaw_rate, pitch_rate
-            if conditioned:  # what the controller sees (conditions.Sensors.measure)
-                seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, y_rs, p_rs = _measure(
-                    sensors, noise[i, 0, step], noise[i, 1, step], y_rs, p_rs, yaw, pitch, yaw_rate, pitch_rate
-                )
-            v_yaw, ye1, ye2, ys, ylm = _output(
-                cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate
-            )
-            v_pitch, pe1, pe2, ps, plm = _output(
-                cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, seen_pitch, seen_pitch_rate
-            )
-            if not math.isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state left the numbers
+            noise_yp = (noise[i, 0, step], noise[i, 1, step]) if conditioned else (0.0, 0.0)
+            dist_yp = (dist[i, 0, step], dist[i, 1, step]) if disturbed else (0.0, 0.0)
+            gains = (y_law[0], y_law[1], y_law[2], p_law[0], p_law[1], p_law[2])  # the gains used in this row
+            out = _control(cy, cp, y_law, p_law, (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp,
+                           y_rs, p_rs, code, Kl, m_act, est, R, a_s, dt, delay, delay_line, head, disturbance,
+                           step * dt, dist_yp, (yaw, pitch, yaw_rate, pitch_rate))  # fmt: skip
+            finite, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch = out[:9]
+            y_law, p_law, y_rs, p_rs, est, a_s, head = out[9:]
+            if not finite:  # loop._loop's check: the controller's state left the numbers
                 rows[i] = step
                 status[i] = 3
                 at[i, 0], at[i, 1] = v_yaw, v_pitch
                 break
-            if code != 0:  # ModelVoltages.measure, then .apply
-                est = _measured(code, Kl, est, seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate)
-                ut, um, sat_tail, sat_main, est = _model_actuate(
-                    code, Kl, m_iy, m_ip, m_gravity != 0.0, m_cross != 0.0, m_lag, dt, est, v_yaw, v_pitch, seen_pitch
-                )
-            else:  # TorqueActuation / RotorActuation.apply
-                ut, um, sat_tail, sat_main, mt, tt, ct, cl = _actuate(R, v_yaw, v_pitch, seen_pitch, mt, tt, ct, cl)
-            if conditioned and k[10] > 0.0:  # the command of d steps ago (conditions.Delay)
-                ut, um, head = _delayed(delay_line, head, ut, um)
-            if conditioned and k[19] != 0.0:  # the disturbances (conditions.Disturbance)
-                t = step * dt
-                d_yaw = _axis_moment(k[11], k[12], k[13], k[14], t, dist[i, 0, step])
-                d_pitch = _axis_moment(k[15], k[16], k[17], k[18], t, dist[i, 1, step])
-            r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
-            r[4, step] = 1.0 if sat_tail else 0.0
-            r[5, step] = 1.0 if sat_main else 0.0
-            r[6, step], r[7, step] = ry, rp
-            gains = (ykp, ykd, yki, pkp, pkd, pki)  # the gains used in this row
-            ykp, ykd, yki, yE, yri = _update(cy, ykp, ykd, yki, yE, yri, ye1, ye2, ys, ry, sat_tail)
-            pkp, pkd, pki, pE, pri = _update(cp, pkp, pkd, pki, pE, pri, pe1, pe2, ps, rp, sat_main)
+            _record(rec[i], step, yaw, pitch, ut, um, sat_tail, sat_main, ry, rp)
             failed = False
             if code != 0:  # ---- ModelPlant.step ----
                 for _ in range(substeps):
@@ -248,6 +216,7 @@ def _mujoco_controls(
     qy, qp, vy, vp, a_main, a_tail = ix[0], ix[1], ix[2], ix[3], ix[4], ix[5]
     u_lead, u_lag, u_mth, u_tth, u_mm, u_tm = ix[6], ix[7], ix[8], ix[9], ix[10], ix[11]
     n_steps = rec.shape[2]
+    none, no_model, no_estimate = xs[0, :0], (0.0, 0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for i in range(qpos.shape[0]):
         if not alive[i]:
             continue
@@ -270,10 +239,7 @@ def _mujoco_controls(
                 t = step * dt
                 d_yaw = _axis_moment(c_i[11], c_i[12], c_i[13], c_i[14], t, dist[i, 0, step])
                 d_pitch = _axis_moment(c_i[15], c_i[16], c_i[17], c_i[18], t, dist[i, 1, step])
-            r = rec[i]
-            r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
-            r[4, step] = r[5, step] = 0.0
-            r[6, step], r[7, step] = k[2], k[5]
+            _record(rec[i], step, yaw, pitch, ut, um, False, False, k[2], k[5])
             _write_inputs(i, rotor, S, ut, um, act, a_main, a_tail, pitch, yaw_rate, pitch_rate, yaw_acc, d_yaw,
                           d_pitch, half, ctrl, qfrc, vy, vp, u_lead, u_lag, u_mth, u_tth, u_mm, u_tm)  # fmt: skip
             continue
@@ -290,54 +256,54 @@ def _mujoco_controls(
             rp, rp_d, rp_dd, x[7], x[8], x[9] = _reference(
                 Rp, times[1, i], values[1, i], held_n[1, i], step * dt, x[7], x[8], x[9]
             )
-        seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = yaw, pitch, yaw_rate, pitch_rate
-        if conditioned:  # what the controller sees (conditions.Sensors.measure)
-            rs = rate_state[i]
-            seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, y_rs, p_rs = _measure(
-                (c_i[0], c_i[1], c_i[2], c_i[3], c_i[4], c_i[5], c_i[6], c_i[7], c_i[8], c_i[9]),
-                noise[i, 0, step], noise[i, 1, step], (rs[0, 0], rs[0, 1], rs[0, 2]), (rs[1, 0], rs[1, 1], rs[1, 2]),
-                yaw, pitch, yaw_rate, pitch_rate,
-            )  # fmt: skip
-            rs[0, 0], rs[0, 1], rs[0, 2] = y_rs
-            rs[1, 0], rs[1, 1], rs[1, 2] = p_rs
-        v_yaw, ye1, ye2, ys, ylm = _output(
-            cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM], ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate
-        )
-        v_pitch, pe1, pe2, ps, plm = _output(
-            cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM], rp, rp_d, rp_dd, seen_pitch, seen_pitch_rate
-        )
-        if not math.isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state left the numbers
+        rs = rate_state[i]
+        sensors = (c_i[0], c_i[1], c_i[2], c_i[3], c_i[4], c_i[5], c_i[6], c_i[7], c_i[8], c_i[9])
+        disturbance = (c_i[11], c_i[12], c_i[13], c_i[14], c_i[15], c_i[16], c_i[17], c_i[18], c_i[19])
+        noise_yp = (noise[i, 0, step], noise[i, 1, step]) if conditioned else (0.0, 0.0)
+        disturbed = conditioned and c_i[19] != 0.0
+        dist_yp = (dist[i, 0, step], dist[i, 1, step]) if disturbed else (0.0, 0.0)
+        delay = int(c_i[10])
+        y_law = (cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM])
+        p_law = (cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM])
+        out = _control(
+            cy, cp, y_law, p_law, (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp,
+            (rs[0, 0], rs[0, 1], rs[0, 2]), (rs[1, 0], rs[1, 1], rs[1, 2]), 0, none, no_model, no_estimate,
+            _row(ext[i]), (x[0], x[1], x[2], x[3]), dt, delay, line[i, : 2 * delay], head[i], disturbance, step * dt,
+            dist_yp, (yaw, pitch, yaw_rate, pitch_rate),
+        )  # fmt: skip
+        finite, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch = out[:9]
+        y_law2, p_law2, y_rs, p_rs, _, a_s, hd = out[9:]
+        if not finite:  # loop._loop's check: the controller's state left the numbers
             rows[i] = step
             status[i] = 3
             at[i, 0], at[i, 1] = v_yaw, v_pitch
             alive[i] = False
             continue
-        cy[LM] = ylm
-        cp[LM] = plm
-        # TorqueActuation / RotorActuation.apply
-        ut, um, sat_tail, sat_main, x[0], x[1], x[2], x[3] = _actuate(
-            _row(ext[i]), v_yaw, v_pitch, seen_pitch, x[0], x[1], x[2], x[3]
+        rs[0, 0], rs[0, 1], rs[0, 2] = y_rs
+        rs[1, 0], rs[1, 1], rs[1, 2] = p_rs
+        x[0], x[1], x[2], x[3] = a_s
+        head[i] = hd
+        _record(rec[i], step, yaw, pitch, ut, um, sat_tail, sat_main, ry, rp)
+        last[i, 0], last[i, 1], last[i, 2], last[i, 3], last[i, 4], last[i, 5] = (
+            y_law[0],
+            y_law[1],
+            y_law[2],
+            p_law[0],
+            p_law[1],
+            p_law[2],
         )
-        d_yaw = d_pitch = 0.0
-        if conditioned and c_i[10] > 0.0:  # the command of d steps ago (conditions.Delay)
-            ut, um, head[i] = _delayed(line[i, : 2 * int(c_i[10])], head[i], ut, um)
-        if conditioned and c_i[19] != 0.0:  # the disturbances (conditions.Disturbance)
-            t = step * dt
-            d_yaw = _axis_moment(c_i[11], c_i[12], c_i[13], c_i[14], t, dist[i, 0, step])
-            d_pitch = _axis_moment(c_i[15], c_i[16], c_i[17], c_i[18], t, dist[i, 1, step])
-        r = rec[i]
-        r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, ut, um
-        r[4, step] = 1.0 if sat_tail else 0.0
-        r[5, step] = 1.0 if sat_main else 0.0
-        r[6, step], r[7, step] = ry, rp
-        last[i, 0], last[i, 1], last[i, 2] = cy[KP], cy[KD], cy[KI]
-        last[i, 3], last[i, 4], last[i, 5] = cp[KP], cp[KD], cp[KI]
-        ykp, ykd, yki, yE, yri = _update(cy, cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], ye1, ye2, ys, ry, sat_tail)
-        cy[KP], cy[KD], cy[KI], cy[E0], cy[RI] = ykp, ykd, yki, yE, yri
-        pkp, pkd, pki, pE, pri = _update(cp, cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], pe1, pe2, ps, rp, sat_main)
-        cp[KP], cp[KD], cp[KI], cp[E0], cp[RI] = pkp, pkd, pki, pE, pri
+        cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM] = y_law2
+        cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM] = p_law2
         _write_inputs(i, rotor, S, ut, um, act, a_main, a_tail, pitch, yaw_rate, pitch_rate, yaw_acc, d_yaw, d_pitch,
                       half, ctrl, qfrc, vy, vp, u_lead, u_lag, u_mth, u_tth, u_mm, u_tm)  # fmt: skip
+
+
+def _record(r, step, yaw, pitch, u_tail, u_main, sat_tail, sat_main, yaw_ref, pitch_ref):
+    """A lane's row of the recording (rec's eight columns, _lanes' docstring) at ``step``."""
+    r[0, step], r[1, step], r[2, step], r[3, step] = yaw, pitch, u_tail, u_main
+    r[4, step] = 1.0 if sat_tail else 0.0
+    r[5, step] = 1.0 if sat_main else 0.0
+    r[6, step], r[7, step] = yaw_ref, pitch_ref
 
 
 def _write_inputs(i, rotor, S, ut, um, act, a_main, a_tail, pitch, yaw_rate, pitch_rate, yaw_acc, d_yaw, d_pitch,
@@ -376,12 +342,10 @@ if COMPILED:
     _write_inputs = njit(cache=True)(_write_inputs)
     # kernels/standard.py's (their callees compiled with them); the RK4 step inlined: 15 % faster lanes
     _rk4, _torque_inputs = jit(_rk4, inline=True), jit(_torque_inputs)
-    _constants, _row, _output, _update = (njit(cache=True)(f) for f in (_constants, _row, _output, _update))
-    _measure, _delayed, _axis_moment, _within = (jit(f) for f in (_measure, _delayed, _axis_moment, _within))
-    _sample = jit(_sample)
-    _model_actuate, _index, _measured = (jit(f) for f in (_model_actuate, _index, _measured))
+    _constants, _row, _record = (njit(cache=True)(f) for f in (_constants, _row, _record))
+    _axis_moment, _within, _sample, _index = (jit(f) for f in (_axis_moment, _within, _sample, _index))
     _model_rk4 = jit(_model_rk4, inline=True)
-    _actuate = jit(_actuate)
+    _control = jit(_control, inline=True)  # kernels/step.py's control step and its callees, inlined
     _reference = njit(cache=True)(_reference)
     lanes = njit(cache=True)(_lanes)
     mujoco_controls = njit(cache=True)(_mujoco_controls)

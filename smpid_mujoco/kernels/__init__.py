@@ -7,7 +7,11 @@ numba through :func:`jit` (the ``batch`` extra), so a fast path is never a secon
 - rotor.py: the standard model's rotor moment curves and their inverse;
 - standard.py: the standard model's right-hand side (rotors, motors, cross-reaction, both axes);
 - conditions.py: the real-machine conditions (encoder, rate estimators, delay line, disturbance moment);
-- reference.py: the reference waveforms, held set-points and the C^2 prefilter.
+- reference.py: the reference waveforms, held set-points and the C^2 prefilter;
+- bounds.py: the run's bound check; step.py: the lanes' control step (sensors, law, actuation, delay,
+  disturbances, update) between plant steps; identified.py, rotondo2013.py, tastemirov2017.py: the
+  identified models; actuation.py, mujoco_inputs.py, episode.py: the actuation, MuJoCo's per-step
+  inputs, the environment's action and reward.
 """
 
 from __future__ import annotations

@@ -1,0 +1,77 @@
+"""One control step of a closed-loop lane, written once for every lane engine: what the sensors give,
+the law's output on both axes, the check that it is a number, the actuation, the delay line, the
+disturbances, and the law's update — in the order smpid_mujoco.engines.loop runs them through its
+objects (ClosedLoop, conditions.Sensors / Delay / Disturbance).
+
+The analytic lanes (engines/batch_kernel.py ``_lanes``) and the MuJoCo lanes (``_mujoco_controls``) call
+:func:`control` between their own plant steps, so a new term of the loop is written here once. The
+states go in and come out as tuples (the law's (kp, kd, ki, E, ref integral, Lm) per axis, the rate
+estimators', the actuation's, an identified model's rotor estimate), which numba keeps in registers.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .actuation import actuate
+from .conditions import axis_moment, delayed, measure
+from .identified import actuate as model_actuate
+from .identified import measured
+from .law import output, update
+
+
+def control(
+    cy, cp, y_law, p_law, ref_yaw, ref_pitch, conditioned, sensors, noise, y_rate, p_rate, code, K, model_act,
+    estimate, R, act_state, dt, delay, line, head, disturbance, t, dist, state,
+):  # fmt: skip  # at most 30 arguments: numba inlines no call of more (CPython packs them as *args)
+    """One step at the true ``state`` (yaw, pitch, yaw_rate, pitch_rate), the references (xd, xd', xd'') of
+    each axis held.
+
+    cy, cp: the axes' rows of the law's constants (kernels/law.py LAW), y_law / p_law their states (kp, kd,
+    ki, E, ref integral, Lm). ``conditioned``: the sensors (kernels.conditions.SENSORS row ``sensors``,
+    this sample's ``noise`` on yaw and pitch, the rate estimators' states), the delay (``delay`` samples on
+    ``line`` from ``head``) and the disturbances (``disturbance``: kernels.conditions.axis_moment's
+    constants for yaw then pitch, then whether any is on; their noise ``dist`` this step, at time ``t``)
+    apply. ``code``: 0 the standard model's actuation (its ROW ``R``, state ``act_state``), else an
+    identified model's (kernels/identified.py: constants K, ``model_act`` = (inertia_yaw, inertia_pitch,
+    gravity, cross-reaction, lag compensation), its rotor ``estimate``).
+
+    Returns (finite, v_yaw, v_pitch, u_tail, u_main, sat_tail, sat_main, d_yaw, d_pitch, y_law, p_law,
+    y_rate, p_rate, estimate, act_state, head): ``finite`` False when the law's outputs are not numbers
+    (loop._loop's check: nothing after it ran, the states are the ones given)."""
+    yaw, pitch, yaw_rate, pitch_rate = state
+    ry, ry_d, ry_dd = ref_yaw
+    rp, rp_d, rp_dd = ref_pitch
+    seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = state
+    if conditioned:  # what the controller sees (conditions.Sensors.measure)
+        seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, y_rate, p_rate = measure(
+            sensors, noise[0], noise[1], y_rate, p_rate, yaw, pitch, yaw_rate, pitch_rate
+        )
+    ykp, ykd, yki, yE, yri, ylm = y_law
+    pkp, pkd, pki, pE, pri, plm = p_law
+    v_yaw, ye1, ye2, ys, ylm = output(cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate)
+    v_pitch, pe1, pe2, ps, plm = output(cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, seen_pitch, seen_pitch_rate)
+    if not math.isfinite(v_yaw + v_pitch):  # the controller's state left the numbers
+        return (False, v_yaw, v_pitch, 0.0, 0.0, False, False, 0.0, 0.0, y_law, p_law, y_rate, p_rate, estimate,
+                act_state, head)  # fmt: skip
+    if code != 0:  # ModelVoltages.measure, then .apply
+        m_iy, m_ip, m_gravity, m_cross, m_lag = model_act
+        estimate = measured(code, K, estimate, seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate)
+        ut, um, sat_tail, sat_main, estimate = model_actuate(
+            code, K, m_iy, m_ip, m_gravity != 0.0, m_cross != 0.0, m_lag, dt, estimate, v_yaw, v_pitch, seen_pitch
+        )
+    else:  # TorqueActuation / RotorActuation.apply
+        mt, tt, ct, cl = act_state
+        ut, um, sat_tail, sat_main, mt, tt, ct, cl = actuate(R, v_yaw, v_pitch, seen_pitch, mt, tt, ct, cl)
+        act_state = (mt, tt, ct, cl)
+    d_yaw = d_pitch = 0.0
+    if conditioned and delay > 0:  # the command of d steps ago (conditions.Delay)
+        ut, um, head = delayed(line, head, ut, um)
+    if conditioned and disturbance[8] != 0.0:  # the disturbances (conditions.Disturbance)
+        d = disturbance
+        d_yaw = axis_moment(d[0], d[1], d[2], d[3], t, dist[0])
+        d_pitch = axis_moment(d[4], d[5], d[6], d[7], t, dist[1])
+    ykp, ykd, yki, yE, yri = update(cy, ykp, ykd, yki, yE, yri, ye1, ye2, ys, ry, sat_tail)
+    pkp, pkd, pki, pE, pri = update(cp, pkp, pkd, pki, pE, pri, pe1, pe2, ps, rp, sat_main)
+    return (True, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch, (ykp, ykd, yki, yE, yri, ylm),
+            (pkp, pkd, pki, pE, pri, plm), y_rate, p_rate, estimate, act_state, head)  # fmt: skip
