@@ -48,6 +48,7 @@ study: $(VENV)/.installed-study
 	mkdir -p results/study
 	for c in robustness published_models; do cp results/$$c/summary.md results/study/$$c.md; \
 		cp results/$$c/summary.png results/study/$$c.png; done
+	$(BIN)/python scripts/study_facts.py --results results --out results/study/facts.md
 
 # How often fit's 95 % intervals hold a known truth, both plants, ten noise seeds: results/fit_coverage.md
 fit-coverage: $(VENV)/.installed-test

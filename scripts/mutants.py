@@ -784,6 +784,34 @@ MUTANTS = [
         "the bound check: pitch held to the rate bound",
         "test_kernels",
     ),
+    (
+        M + "control/actuation.py",
+        "    model, p = MODELS[belief.name], belief.params",
+        "    model, p = MODELS[belief.name], scenario.params",
+        "the controller's model-based parts read the plant's truth, not its model",
+        "test_controller_model",
+    ),
+    (
+        M + "scenarios.py",
+        '    start = {"name": plant_model, "params": dict(data["params"])}',
+        '    start = {"name": "standard", "params": dict(_default_data()["params"])}',
+        "the controller's model no longer follows the plant's where not given",
+        "test_controller_model",
+    ),
+    (
+        M + "campaign/spec.py",
+        "self.grid_points[point]), self.controller_model(point), nested(fixed)]",
+        "self.grid_points[point]), nested(fixed)]",
+        "campaign: a drawn plant model hands the controller that model",
+        "test_controller_model",
+    ),
+    (
+        M + "engines/batch_kernel.py",
+        "y_rs, p_rs, believed, Kbl, m_act,",
+        "y_rs, p_rs, code, Kl, m_act,",
+        "lanes: the actuation of the plant's model, not the controller's",
+        "test_batch",
+    ),
 ]
 
 

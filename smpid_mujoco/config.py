@@ -106,17 +106,27 @@ def _variant_class(cls: type, key: str, tables: dict, where: str):
     """The dataclass of a field that another field selects (``cls.__variants__``), or None for an ordinary one.
 
     ``Scenario.__variants__ = {"params": ("plant", "model", {"standard": TRMSParams, ...})}``: the
-    ``params`` table is of the class that ``plant.model`` names in ``tables`` (nested dicts).
+    ``params`` table is of the class that ``plant.model`` names in ``tables`` (nested dicts); with the
+    section "" the selector is a field of the same table (``controller.model``: ``name`` picks ``params``).
     """
     variant = getattr(cls, "__variants__", {}).get(key)
     if variant is None:
         return None
     section, field_name, classes = variant
-    chosen = tables[section].get(field_name) if isinstance(tables.get(section), dict) else None
+    table = tables.get(section) if section else tables  # section "": the selector is the table's own field
+    chosen = table.get(field_name) if isinstance(table, dict) else None
     if chosen not in classes:
-        path = f"{where}.{section}.{field_name}" if where else f"{section}.{field_name}"
-        raise InputError(path, f"must be one of {', '.join(classes)}; got {shown(chosen)}")
+        name = f"{section}.{field_name}" if section else field_name
+        raise InputError(
+            f"{where}.{name}" if where else name, f"must be one of {', '.join(classes)}; got {shown(chosen)}"
+        )
     return classes[chosen]
+
+
+def _selected(tables: dict, section: str, field_name: str):
+    """The value of a variant's selector (``section`` "" : a field of the table itself)."""
+    table = tables.get(section) if section else tables
+    return table.get(field_name) if isinstance(table, dict) else None
 
 
 def merge(base: dict, changes: dict, cls: type, where: str = "") -> dict:
@@ -129,7 +139,7 @@ def merge(base: dict, changes: dict, cls: type, where: str = "") -> dict:
     names = {f.name: f for f in dataclasses.fields(cls)}
     hints = _hints(cls)
     variants = getattr(cls, "__variants__", {})
-    selectors = {section for section, _, _ in variants.values()}
+    selectors = {section or field_name for section, field_name, _ in variants.values()}
     for key in sorted(changes, key=lambda k: k not in selectors):
         value = changes[key]
         path = f"{where}.{key}" if where else key
@@ -144,7 +154,9 @@ def merge(base: dict, changes: dict, cls: type, where: str = "") -> dict:
         else:
             out[key] = value
         for vkey, (section, field_name, _) in variants.items():
-            if section == key and out[section].get(field_name) != base[section].get(field_name):
+            if (section or field_name) == key and _selected(out, section, field_name) != _selected(
+                base, section, field_name
+            ):
                 out[vkey] = to_dict(_variant_class(cls, vkey, out, where)())
     return out
 
@@ -237,7 +249,7 @@ def from_dict(cls: type, data: dict, where: str = "", reuse: dict | None = None)
         value = data[name]
         if name in variants:  # its selector, earlier in field order, is already checked
             section, selector, _ = variants[name]
-            chosen = {section: {selector: getattr(kwargs[section], selector)}}
+            chosen = {section: {selector: getattr(kwargs[section], selector)}} if section else kwargs
             hint = _variant_class(cls, name, chosen, where)
             nested = True
         if nested:

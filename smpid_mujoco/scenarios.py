@@ -27,7 +27,7 @@ from typing import Any
 from .config import deep_update, from_dict, merge, parse_assignment, to_dict
 from .errors import InputError
 from .resources import scenario_files
-from .schema import Scenario
+from .schema import ControllerModelConfig, Scenario
 
 __all__ = ["BUILTINS", "Scenario", "builtin_names", "load", "load_scenario", "resolve"]
 
@@ -66,11 +66,33 @@ def resolve(changes: dict, *, name: str | None = None, where: str = "") -> Scena
 
 def _laid_over_default(changes: dict, name: str | None, where: str = "") -> dict:
     """The default scenario's data with ``changes`` laid over it: every field present, unknown keys
-    refused, values not yet checked (from_dict does that)."""
+    refused, values not yet checked (from_dict does that); the controller's model resolved
+    (:func:`controller_model`)."""
+    given = None
+    controller = changes.get("controller")
+    if isinstance(controller, dict) and "model" in controller:
+        given = controller["model"]
+        changes = {**changes, "controller": {k: v for k, v in controller.items() if k != "model"}}
     data = merge(_default_data(), changes, Scenario, where)
+    data["controller"] = {**data["controller"], "model": controller_model(data, given, where)}
     if name is not None and "name" not in changes:
         data["name"] = name
     return data
+
+
+def controller_model(data: dict, given: dict | None, where: str = "") -> dict:
+    """The ``[controller.model]`` table of a scenario's data: the given one's fields, the rest from the
+    plant — ``name`` the plant's model, each field of ``params`` the scenario's [params] value (a model
+    other than the plant's starts from its published values). ``given`` is the table as the user wrote
+    it, before any default filled it in (what tells "not given" from "given the default")."""
+    path = f"{where}.controller.model" if where else "controller.model"
+    if given is None:
+        given = {}
+    if not isinstance(given, dict):
+        raise InputError(path, "must be a table of fields (name, params)")
+    plant_model = data["plant"]["model"]
+    start = {"name": plant_model, "params": dict(data["params"])}  # a copy: the plant's table stays its own
+    return merge(start, given, ControllerModelConfig, path)
 
 
 def read_toml(text_or_bytes: str | bytes, what: str, option: str = "--scenario") -> dict:

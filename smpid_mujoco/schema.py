@@ -42,6 +42,19 @@ LmMode = Literal["constant", "eq23"]
 RateEstimator = Literal["exact", "difference", "filtered", "levant"]
 Waveform = Literal["setpoints", "sine", "square", "triangle", "csv"]
 
+
+def _check_split_lags(p: TRMSParams, where: str) -> None:
+    """Rotor actuation of the standard model: the MuJoCo model, the comparison profiles and the
+    actuation's cross-reaction model split its lead-lag into two first-order lags (rotor.cross_reaction_split)."""
+    t = p.main_motor_lag
+    if abs(t - p.Tp) <= 1e-6 * max(t, p.Tp):
+        raise InputError(
+            f"{where}.Tp",
+            f"= {p.Tp:g} s must differ from the main motor lag T11/T10 = {t:g} s in rotor actuation "
+            "(the cross-reaction is split into two lags)",
+        )
+
+
 PLANTS: tuple[str, ...] = typing.get_args(PlantKind)
 MODEL_NAMES: tuple[str, ...] = typing.get_args(ModelName)
 ACTUATIONS: tuple[str, ...] = typing.get_args(Actuation)
@@ -179,6 +192,27 @@ class AxisControllerConfig:
                     )
 
 
+# the parameter set of each TRMS model, by name: [params] and [controller.model.params] are of the class the
+# model names (config.merge)
+MODEL_PARAMS = {"standard": TRMSParams, "rotondo2013": Rotondo2013Params, "tastemirov2017": Tastemirov2017Params}
+
+
+@dataclass(frozen=True)
+class ControllerModelConfig:
+    """What the controller believes the plant is: every model-based part of the law (the feed-forwards, the
+    moment scaling by the nominal inertias, motor-lag compensation, an identified model's voltage
+    inversion) reads this model, never [params] (the plant's truth).
+
+    Resolved when a scenario is loaded (smpid_mujoco.scenarios): ``name`` not given is the plant's model,
+    and a field of ``params`` not given is the scenario's [params] value (the model's published value
+    when the names differ). A campaign fixes it from its base and [set] before any draw."""
+
+    name: ModelName = setting("standard", doc="the TRMS model the controller uses; not given: the plant's")
+    params: TRMSParams | Rotondo2013Params | Tastemirov2017Params = TRMSParams()
+
+    __variants__ = {"params": ("", "name", MODEL_PARAMS)}
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
     kind: ControllerKind = setting(
@@ -202,6 +236,7 @@ class ControllerConfig:
     )
     yaw: AxisControllerConfig = AxisControllerConfig()
     pitch: AxisControllerConfig = AxisControllerConfig()
+    model: ControllerModelConfig = ControllerModelConfig()
 
 
 ANGLE = 100.0  # rad, bound of every angle setting
@@ -396,13 +431,7 @@ class Scenario:
     disturbance: DisturbanceConfig = DisturbanceConfig()
 
     # the [params] table is of the parameter class of the model that plant.model names (config.merge)
-    __variants__ = {
-        "params": (
-            "plant",
-            "model",
-            {"standard": TRMSParams, "rotondo2013": Rotondo2013Params, "tastemirov2017": Tastemirov2017Params},
-        )
-    }
+    __variants__ = {"params": ("plant", "model", MODEL_PARAMS)}
 
     def check(self, where: str) -> None:
         """Rules across tables."""
@@ -418,17 +447,21 @@ class Scenario:
                 )
         if self.plant.model != "standard":
             self._check_identified_model()
-            return
-        if self.plant.actuation == "rotor":
-            # the MuJoCo model (and the comparison profiles) split the cross-reaction lead-lag of the
-            # voltage-driven model into two first-order lags (rotor.cross_reaction_split)
-            t = p.main_motor_lag
-            if abs(t - p.Tp) <= 1e-6 * max(t, p.Tp):
-                raise InputError(
-                    "params.Tp",
-                    f"= {p.Tp:g} s must differ from the main motor lag T11/T10 = {t:g} s in rotor actuation "
-                    "(the cross-reaction is split into two lags)",
-                )
+        elif self.plant.actuation == "rotor":
+            _check_split_lags(p, "params")
+        self._check_controller_model()  # after the plant's own rules: what the plant cannot be is said first
+
+    def _check_controller_model(self) -> None:
+        """The controller's model drives the plant's inputs: an identified model computes motor voltages."""
+        belief = self.controller.model
+        if belief.name != "standard" and self.plant.actuation != "rotor" and self.plant.kind != "second-order":
+            raise InputError(
+                "controller.model.name",
+                f"= {belief.name} computes motor voltages; with plant.actuation = {self.plant.actuation} "
+                "the controller's model must be standard (or set plant.actuation = rotor)",
+            )
+        if belief.name == "standard" and self.plant.actuation == "rotor":
+            _check_split_lags(belief.params, "controller.model.params")
 
     def _check_identified_model(self) -> None:
         """What an identified model has: an analytic and a MuJoCo form (its rigid-body form), motor voltages."""

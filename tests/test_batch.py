@@ -212,6 +212,44 @@ def test_the_identified_models_are_lanes_among_the_standard_models(name, kernel)
     assert all(np.ptp(lane["u_main"]) > 0.1 for lane in batch)  # the motors work
 
 
+@pytest.mark.parametrize("kernel", ["python", "numba"])
+def test_lanes_whose_controller_believes_another_plant_equal_their_serial_runs(kernel):
+    """The controller's model apart from the plant ([controller.model]): a standard plant whose controller
+    believes other inertias, gravity and cross-reaction; identified plants driven through the standard
+    model's actuation; a standard plant driven through an identified model's — in one batch, each lane
+    its serial run bit for bit."""
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    ff = {"gravity_feedforward": True, "cross_reaction_feedforward": True, "motor_lag_compensation": 0.3}
+    beliefs = [
+        ("standard", {"name": "standard", "params": {"I1": 0.08, "I2": 0.025, "Mg": 0.28, "kc": 0.1}}),
+        ("rotondo2013", {"name": "standard"}),
+        ("tastemirov2017", {"name": "standard", "params": {"Mg": 0.3}}),
+        ("standard", {"name": "tastemirov2017"}),
+        ("rotondo2013", {"name": "tastemirov2017"}),
+        ("standard", {}),
+    ]
+    scenarios = [
+        load(
+            "trms-rotor-models",
+            [
+                {
+                    "plant": {"kind": "analytic", "model": plant},
+                    "run": {"duration": 3.0},
+                    "controller": {**ff, "model": belief},
+                }
+            ],
+        )  # fmt: skip
+        for plant, belief in beliefs
+    ]
+    assert [s.controller.model.name for s in scenarios][1:4] == ["standard", "standard", "tastemirov2017"]
+    assert scenarios[0].controller.model.params.I2 == 0.025 != scenarios[0].params.I2
+    assert all(batchable(s) for s in scenarios)
+    batch = run_batch(scenarios, kernel=kernel)
+    assert_each_lane_is_its_serial_run(batch, scenarios)
+    assert all(np.ptp(lane["u_main"]) > 0.1 for lane in batch)  # the motors work
+
+
 def test_a_csv_reference_is_a_lane(tmp_path):
     path = tmp_path / "reference.csv"
     path.write_text("t,yaw,pitch\n0,0.1,0.0\n0.7,0.3,-0.1\n1.9,-0.2,0.05\n")

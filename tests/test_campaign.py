@@ -4,6 +4,8 @@ started here), resuming after kill -9, and bad campaign files refused before any
 
 import math
 import os
+import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -18,7 +20,7 @@ from conftest import INTERRUPTIBLE, children, free_port, one_line_error, run_cli
 from smpid_mujoco.campaign import load_campaign, sweep
 from smpid_mujoco.campaign.report import quantile_with_interval, wilson
 from smpid_mujoco.campaign.spec import from_dict
-from smpid_mujoco.config import nested
+from smpid_mujoco.config import nested, to_dict
 from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.scenarios import load
 from smpid_mujoco.summary import summary
@@ -118,7 +120,8 @@ def test_a_row_is_the_serial_run_of_its_scenario_and_draws_are_common_to_the_gri
 def test_a_runs_scenario_is_its_layers_loaded_from_the_base(tmp_path, model_drawn):
     """Campaign.scenario builds a grid point once and each case's changed tables only (or, when a draw
     picks the model, layers from the base); a scenario loaded from the base file with every layer at
-    once must be the same, field for field."""
+    once must be the same, field for field — the controller's model being the one the base, [set] and
+    the grid point fix before the draws."""
     params = "l_t = 0.26" if model_drawn else "B1_pitch = 0.0011"
     (tmp_path / "base.toml").write_text(f"{BASE}[params]\n{params}\n")
     data = {
@@ -136,8 +139,10 @@ def test_a_runs_scenario_is_its_layers_loaded_from_the_base(tmp_path, model_draw
     for case in range(8):
         for point, grid in enumerate(c.grid_points):
             scenario, drawn = c.scenario(case, point)
-            layers = [data["set"], nested(grid), nested(drawn)]
+            believed = load(str(tmp_path / "base.toml"), [data["set"], nested(grid)]).controller.model
+            layers = [data["set"], nested(grid), {"controller": {"model": to_dict(believed)}}, nested(drawn)]
             assert scenario == load(str(tmp_path / "base.toml"), layers)
+            assert scenario.controller.model == believed
             if not model_drawn:  # relative to what the base file set
                 assert drawn["params.B1_pitch"] == 0.0011 * c.draws(case)["params.B1_pitch"]
 
@@ -329,11 +334,23 @@ def test_set_fixes_fields_and_integer_draws_are_whole_numbers_in_range(tmp_path)
 @pytest.mark.parametrize("name", ["robustness", "published_models"])
 def test_the_readme_study_runs_reduced(tmp_path, name):
     """The study's campaign files (campaigns/) as shipped, reduced to 2 draws and 5 s runs."""
-    text = (ROOT / "campaigns" / f"{name}.toml").read_text().replace("cases = 1000", "cases = 2")
+    text = re.sub(r"cases = \d+", "cases = 2", (ROOT / "campaigns" / f"{name}.toml").read_text())
     text = text.replace("[set]\n", "[set]\nrun.duration = 5.0\n").replace("settle_by = 15.0", "settle_by = 4.0")
     (tmp_path / f"{name}.toml").write_text(text)
-    result = sweep(load_campaign(tmp_path / f"{name}.toml"), tmp_path / "out", engine_name="serial", quiet=True)
-    assert result.table.num_rows == 6 and [e["runs"] for e in result.summary] == [2, 2, 2]
+    campaign = load_campaign(tmp_path / f"{name}.toml")
+    points = len(campaign.grid_points)
+    assert points == {"robustness": 3, "published_models": 9}[name]
+    result = sweep(campaign, tmp_path / "out", engine_name="serial", quiet=True)
+    assert result.table.num_rows == 2 * points and [e["runs"] for e in result.summary] == [2] * points
+    # the figures docs/campaigns.md quotes beyond the summary (make study): their success rates are the summary's
+    (tmp_path / "results" / name).mkdir(parents=True)
+    shutil.copy(tmp_path / "out" / "cases.parquet", tmp_path / "results" / name / "cases.parquet")
+    facts = tmp_path / "facts.md"
+    done = subprocess.run([sys.executable, ROOT / "scripts" / "study_facts.py", "--results", tmp_path / "results",
+                           "--out", facts], capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    rates = re.findall(r"^\| [^|]+ \| 2 \| (\d+\.\d) % \|", facts.read_text(), flags=re.M)
+    assert [float(r) for r in rates] == [round(100 * e["success_rate"], 1) for e in result.summary]
     assert {"cases.parquet", "summary.md", "summary.png", "worst.rrd"} <= set(os.listdir(tmp_path / "out"))
 
 

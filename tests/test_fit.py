@@ -127,6 +127,7 @@ def test_the_cli_writes_a_loadable_fitted_scenario_and_a_report(tmp_path, excita
     assert code == 0, err
     fitted = load(str(tmp_path / "fitted.toml"))
     assert abs(fitted.params.I1 - truth["I1"]) < 0.02 * truth["I1"]  # B1_pitch is off by 20 %: I1, Mg absorb it
+    assert fitted.controller.model.params == fitted.params  # the controller is given the fitted model
     report = (tmp_path / "fit.md").read_text()
     assert "| I1 |" in report and "(validation)" in report and (tmp_path / "fit.png").stat().st_size > 10_000
 

@@ -139,8 +139,9 @@ class Campaign:
     def scenario(self, case: int, point: int) -> tuple[Scenario, dict[str, Any]]:
         """The scenario of run (case, grid point) and the values drawn for it (relative ones resolved).
 
-        Layers, later ones winning: ``base``, ``[set]``, the grid point, the drawn values; a relative
-        draw scales the value the other layers leave. The grid point's scenario is built once
+        Layers, later ones winning: ``base``, ``[set]``, the grid point, the controller's model they fix
+        (:meth:`controller_model`), the drawn values; a relative draw scales the value the other layers
+        leave. The grid point's scenario is built once
         (:meth:`_point`) and each case builds and checks only the tables its draws change.
         """
         drawn = self.draws(case)
@@ -149,7 +150,7 @@ class Campaign:
         where = f"case {case}"
         point_data, reuse = self._point(point)
         if reuse is None:  # a draw picks the model, and with it the [params] table: layered from the base
-            layers = [nested(self.fixed), nested(self.grid_points[point]), nested(fixed)]
+            layers = [nested(self.fixed), nested(self.grid_points[point]), self.controller_model(point), nested(fixed)]
             data = scenario_data(self.base, layers, option=f"vary ({where})")
         else:
             data = merge(point_data, nested(fixed), Scenario)
@@ -159,19 +160,33 @@ class Campaign:
             data = merge(data, nested(relative), Scenario)
         return config.from_dict(Scenario, data, reuse=reuse), {**fixed, **relative}
 
+    def controller_model(self, point: int) -> dict:
+        """The layer that fixes what the controller believes ([controller.model], scenarios.controller_model)
+        at grid point ``point`` from the base, [set] and the point, before any draw: a draw of ``params.*``
+        or ``plant.model`` changes the plant only, one of ``controller.model.*`` the controller's model only
+        (a grid value, like [set], is the machine both are built for). Made once per point."""
+        cache = self.__dict__.setdefault("_beliefs", {})
+        if point not in cache:
+            layers = [nested(self.fixed), nested(self.grid_points[point])]
+            cache[point] = {
+                "controller": {"model": scenario_data(self.base, layers, option="grid")["controller"]["model"]}
+            }
+        return cache[point]
+
     def _point(self, point: int) -> tuple[dict, dict | None]:
         """Grid point ``point``'s scenario data (base, [set], the point) and its built tables (from_dict's
         ``reuse``), once per campaign and point. None for the tables when a [vary] field selects a
         model: merging a new model onto a built point would drop the [params] the base layers set."""
         cache = self.__dict__.setdefault("_points", {})
         if point not in cache:
-            data = scenario_data(self.base, [nested(self.fixed), nested(self.grid_points[point])], option="grid")
+            layers = [nested(self.fixed), nested(self.grid_points[point]), self.controller_model(point)]
+            data = scenario_data(self.base, layers, option="grid")
             selects = any(f"{section}.{name}" in self.vary for section, name, _ in Scenario.__variants__.values())
             cache[point] = (data, None if selects else config.parts(data, config.from_dict(Scenario, data)))
         return cache[point]
 
     def __getstate__(self) -> dict:  # the built points stay in the process that built them
-        return {k: v for k, v in self.__dict__.items() if k not in ("_points", "grid_points")}
+        return {k: v for k, v in self.__dict__.items() if k not in ("_points", "_beliefs", "grid_points")}
 
     def to_toml_dict(self) -> dict:
         return {

@@ -269,3 +269,29 @@ class ModelVoltages:
             self.lag, self.dt, self.estimate, v_yaw, v_pitch, pitch,
         )  # fmt: skip
         return u_tail, u_main, tail_sat, main_sat
+
+
+def believed_actuation(scenario):
+    """The scenario's actuation step, built from what the controller believes ([controller.model]: a TRMS
+    model and its parameters), never from the plant's truth ([params]): the moment scaling (the model's
+    nominal inertias at its rest pitch), the feed-forwards, motor-lag compensation and, for an identified
+    model, its voltage inversion. On the second-order plant the controller's output is the plant's input
+    (unit inertias)."""
+    from ..trms import MODELS
+
+    c, belief = scenario.controller, scenario.controller.model
+    model, p = MODELS[belief.name], belief.params
+    if scenario.plant.kind == "second-order":
+        inertia_yaw = inertia_pitch = 1.0
+    else:
+        inertia_yaw, inertia_pitch = model.inertias(p, model.rest_pitch(p) if model.rest_pitch is not None else 0.0)
+    shared = dict(
+        gravity=c.gravity_feedforward,
+        cross_reaction=c.cross_reaction_feedforward,
+        lag_compensation=c.motor_lag_compensation,
+        dt=scenario.run.control_period,
+        initial=scenario.initial,
+    )
+    if belief.name != "standard":
+        return ModelVoltages(model, p, inertia_yaw, inertia_pitch, **shared)
+    return make_actuation(scenario.plant.actuation, p, inertia_yaw, inertia_pitch, **shared)

@@ -47,6 +47,7 @@ from ..kernels.actuation import ROW as ACTUATION_ROW
 from ..kernels.conditions import SENSORS
 from ..kernels.law import LAW
 from ..plants.base import substeps
+from ..plants.model_plant import ModelPlant
 from ..schema import Scenario
 from ..trajectory import Trajectory
 from .batch_kernel import (
@@ -213,22 +214,29 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
     return _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k)
 
 
-def _identified(policies, plants, standard_model) -> tuple:
-    """The identified models' lanes as batch_kernel reads them (its docstring: model, Km, xm0, mact), from
-    each lane's own plant and actuation (plants.model_plant.ModelPlant, actuation.ModelVoltages)."""
+def _identified(policies, plants) -> tuple:
+    """The identified models' lanes as batch_kernel reads them (its docstring: model, Km, xm0, belief, Kb,
+    mact): each lane's plant (plants.model_plant.ModelPlant: its model's code, constants, state) and its
+    actuation (actuation.ModelVoltages, the controller's model: code, constants, rotor estimate), apart,
+    since the controller's model need not be the plant's."""
     n = len(policies)
-    model = np.zeros(n, dtype=np.int64)
-    rows = [() if std else policy.actuation.constants for policy, std in zip(policies, standard_model)]
-    Km = np.zeros((n, max(1, *(len(r) for r in rows))))
+    model, belief = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    plant_rows = [plant.constants if isinstance(plant, ModelPlant) else () for plant in plants]
+    belief_rows = [p.actuation.constants if isinstance(p.actuation, ModelVoltages) else () for p in policies]
+    Km = np.zeros((n, max(1, *(len(r) for r in plant_rows))))
+    Kb = np.zeros((n, max(1, *(len(r) for r in belief_rows))))
     xm0, mact = np.zeros((n, 12)), np.zeros((n, 6))
-    for i, (policy, plant, std) in enumerate(zip(policies, plants, standard_model)):
-        if std:
-            continue
+    for i, (policy, plant) in enumerate(zip(policies, plants)):
+        if isinstance(plant, ModelPlant):
+            model[i], Km[i, : len(plant_rows[i])] = plant.code, plant_rows[i]
+            xm0[i, :6] = plant.state
+            mact[i, 5] = plant.rest
         a = policy.actuation
-        model[i], Km[i, : len(rows[i])] = a.code, rows[i]
-        xm0[i] = (*plant.state, *a.estimate)
-        mact[i] = (a.inertia_yaw, a.inertia_pitch, float(a.gravity), float(a.cross_reaction), a.lag, a.rest)
-    return model, Km, xm0, mact
+        if isinstance(a, ModelVoltages):
+            belief[i], Kb[i, : len(belief_rows[i])] = a.code, belief_rows[i]
+            xm0[i, 6:] = a.estimate
+            mact[i, :5] = (a.inertia_yaw, a.inertia_pitch, float(a.gravity), float(a.cross_reaction), a.lag)
+    return model, Km, xm0, belief, Kb, mact
 
 
 def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k):
@@ -238,9 +246,8 @@ def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max
     n = len(scenarios)
     P = np.column_stack([par[name] for name in _PARAMS])
     law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
-    standard_model = [not isinstance(p.actuation, ModelVoltages) for p in policies]
-    x0 = np.array([plant.state if std else (0.0,) * 7 for plant, std in zip(plants, standard_model)], dtype=float)
-    model, Km, xm0, mact = _identified(policies, plants, standard_model)
+    x0 = np.array([(0.0,) * 7 if isinstance(plant, ModelPlant) else plant.state for plant in plants], dtype=float)
+    model, Km, xm0, belief, Kb, mact = _identified(policies, plants)
     ref, ref_table, times, values, held_n, referenced = references
     bounds = np.column_stack([max_angle, max_rate])
     rec = np.empty((n, 8, n_steps))
@@ -253,7 +260,7 @@ def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max
     cond, noise, dist, line, conditioned = _conditions(scenarios, plants)
     run(n_steps, dt, h, k, rotor, friction_code, vs, P, law, x0, ref, bounds, rec, last, rows, status, at,
         act, act_state, cond, noise, dist, line, conditioned, ref_table, times, values, held_n, referenced,
-        model, Km, xm0, mact)  # fmt: skip
+        model, Km, xm0, belief, Kb, mact)  # fmt: skip
     return _lane_trajectories(scenarios, dt, rec, last, rows, status, at)
 
 
@@ -291,10 +298,11 @@ def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) 
 
 def mujoco_batchable(scenario: Scenario, kernel: str = "auto") -> bool:
     """Whether this run can be a MuJoCo lane (run_mujoco_batch): the MuJoCo plant of the standard model
-    (an identified model's MuJoCo form not yet), and otherwise what :func:`batchable` asks — every
-    controller, friction law, reference and condition."""
+    (an identified model's MuJoCo form not yet), controlled through the standard model's actuation (an
+    identified controller's model, ModelVoltages, not yet on MuJoCo lanes), and otherwise what
+    :func:`batchable` asks — every controller, friction law, reference and condition."""
     p = scenario.plant
-    if p.kind != "mujoco" or p.model != "standard":
+    if p.kind != "mujoco" or p.model != "standard" or scenario.controller.model.name != "standard":
         return False
     return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")), kernel)
 

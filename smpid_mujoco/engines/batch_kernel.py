@@ -75,7 +75,7 @@ def _reference(R, times, values, n, t, x1, x2, x3):
 
 def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, bounds, rec, last, rows, status, at,
            act, act_state, cond, noise, dist, line, conditioned, ref_table, times, values, held_n,
-           referenced, model, Km, xm0, mact):  # fmt: skip
+           referenced, model, Km, xm0, belief, Kb, mact):  # fmt: skip
     """Every lane's loop. P: (lane, 21) parameters in batch._PARAMS order; law: (axis, lane, LAW);
     x0: (lane, 7) the state [psi, psi', phi, phi', tau1, tau2, MR]; refs: (axis, lane, 3); bounds: (lane, 2)
     = max angle, rate; act: (lane, kernels.actuation.ROW) each lane's actuation row and act_state (lane, 4)
@@ -87,11 +87,12 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
     noise, dist (lane, 2, step) the disturbances' noise, line (lane, 2 max delay) the delay lines, used where
     ``conditioned``. ref_table (axis, lane, REF), times/values (axis, lane, n) the held values and held_n
     (axis, lane) their counts: the references that are not constant, used where ``referenced``.
-    model (lane) the TRMS model (0 the standard model, else kernels.identified.CODES), and for an identified
-    model: Km (lane, n) its constants, xm0 (lane, 12) its initial state and its actuation's initial estimate,
-    mact (lane, 6) its actuation's inertia_yaw, inertia_pitch, gravity, cross-reaction, lag compensation and
-    the rest pitch: the model's analytic plant (plants.model_plant.ModelPlant) and its voltage
-    actuation (actuation.ModelVoltages) in place of the standard model's."""
+    model (lane) the plant's TRMS model (0 the standard model, else kernels.identified.CODES), for an identified
+    one Km (lane, n) its constants, xm0[:, :6] its initial state and mact[:, 5] its rest pitch: the model's
+    analytic plant (plants.model_plant.ModelPlant) in place of the standard model's. belief (lane) the
+    controller's model, for an identified one (actuation.ModelVoltages in place of the standard model's
+    actuation) Kb (lane, n) its constants, xm0[:, 6:] its initial rotor estimate and mact[:, :5] its
+    inertia_yaw, inertia_pitch, gravity, cross-reaction and lag compensation."""
     n = P.shape[0]
     for i in range(n):
         p = P[i]
@@ -115,6 +116,7 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         d_yaw = d_pitch = 0.0
         code = model[i]
         Kl = Km[i]
+        believed, Kbl = belief[i], Kb[i]
         xm = (xm0[i, 0], xm0[i, 1], xm0[i, 2], xm0[i, 3], xm0[i, 4], xm0[i, 5])
         est = (xm0[i, 6], xm0[i, 7], xm0[i, 8], xm0[i, 9], xm0[i, 10], xm0[i, 11])
         m_act = (mact[i, 0], mact[i, 1], mact[i, 2], mact[i, 3], mact[i, 4])
@@ -153,7 +155,7 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
             dist_yp = (dist[i, 0, step], dist[i, 1, step]) if disturbed else (0.0, 0.0)
             gains = (y_law[0], y_law[1], y_law[2], p_law[0], p_law[1], p_law[2])  # the gains used in this row
             out = _control(cy, cp, y_law, p_law, (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp,
-                           y_rs, p_rs, code, Kl, m_act, est, R, a_s, dt, delay, delay_line, head, disturbance,
+                           y_rs, p_rs, believed, Kbl, m_act, est, R, a_s, dt, delay, delay_line, head, disturbance,
                            step * dt, dist_yp, (yaw, pitch, yaw_rate, pitch_rate))  # fmt: skip
             finite, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch = out[:9]
             y_law, p_law, y_rs, p_rs, est, a_s, head = out[9:]

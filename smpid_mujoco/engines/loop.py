@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import __version__
 from ..config import from_dict, to_dict
-from ..control.actuation import make_actuation
+from ..control.actuation import believed_actuation
 from ..control.controller import make_axis_controller
 from ..control.reference import AxisReference
 from ..divergence import failure as _failure
@@ -52,36 +52,10 @@ class ClosedLoop:
         c = scenario.controller
         self.yaw = make_axis_controller(c.kind, c.yaw, dt)
         self.pitch = make_axis_controller(c.kind, c.pitch, dt)
-        self._measure = None  # an identified model's actuation takes the body state (ModelVoltages.measure)
-        if scenario.plant.model != "standard":
-            from ..control.actuation import ModelVoltages
-            from ..trms import MODELS
-
-            model = MODELS[scenario.plant.model]
-            self.actuation = ModelVoltages(
-                model,
-                scenario.params,
-                plant.nominal_inertia_yaw,
-                plant.nominal_inertia_pitch,
-                gravity=c.gravity_feedforward,
-                cross_reaction=c.cross_reaction_feedforward,
-                lag_compensation=c.motor_lag_compensation,
-                dt=dt,
-                initial=scenario.initial,
-            )
-            self._measure = self.actuation.measure
-            return
-        self.actuation = make_actuation(
-            scenario.plant.actuation,
-            scenario.params,
-            plant.nominal_inertia_yaw,
-            plant.nominal_inertia_pitch,
-            gravity=c.gravity_feedforward,
-            cross_reaction=c.cross_reaction_feedforward,
-            dt=dt,
-            lag_compensation=c.motor_lag_compensation,
-            initial=scenario.initial,
-        )
+        # what the controller believes the plant is ([controller.model]), never the plant's own parameters
+        self.actuation = believed_actuation(scenario)
+        # an identified model's actuation takes the body state (ModelVoltages.measure)
+        self._measure = getattr(self.actuation, "measure", None)
 
     def __call__(self, t, yaw, pitch, yaw_rate, pitch_rate, ry, ry_d, ry_dd, rp, rp_d, rp_dd):
         cy, cp = self.yaw, self.pitch

@@ -20,6 +20,8 @@ def fitted_scenario_toml(problem: Problem, fit: Fit, plant: str) -> str:
     data["name"] = f"{s.name}-fitted"
     data["plant"]["kind"] = plant
     data["plant"]["friction"] = problem.base_friction  # the fit's smooth stand-in for sgn is the fit's alone
+    # no [controller.model]: loaded, the controller's model is then the fitted [params] (scenarios.controller_model)
+    del data["controller"]["model"]
     head = (
         f"# {problem.scenario.plant.model} model fitted on the {plant} plant to "
         f"{', '.join(e.name for e in problem.experiments)} (smpid-mujoco fit): {', '.join(problem.names)}\n"
