@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 LOCK   ?= constraints.txt
 PIN    := $(if $(LOCK),-c $(LOCK))
 
-.PHONY: demo test paper conditions study fit-coverage lint mutants lock clean
+.PHONY: demo test paper conditions study fit-coverage estimators lint mutants lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -53,6 +53,11 @@ study: $(VENV)/.installed-study
 # How often fit's 95 % intervals hold a known truth, both plants, ten noise seeds: results/fit_coverage.md
 fit-coverage: $(VENV)/.installed-test
 	$(BIN)/python scripts/fit_coverage.py --out results
+
+# The rate estimators (filtered difference, Levant, Kalman, ESO) on the lab scenario, five noise seeds, and the
+# grid the observers' defaults were chosen on: results/estimators.md
+estimators: $(VENV)/.installed
+	$(BIN)/python scripts/estimators.py --grid --out results/estimators.md
 
 # Lint, the wheel installed into a fresh venv and run from an empty directory, then the suite.
 test: lint $(VENV)/.installed-test

@@ -189,6 +189,21 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
     w.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
 
+    t = sub.add_parser("tune", help="tune named fields of a campaign's scenario for its success rate (lanes)")
+    t.add_argument("campaign", metavar="CAMPAIGN.toml", help="the campaign file, or a shipped one by name")
+    t.add_argument(
+        "--fields",
+        required=True,
+        metavar="F[=LOW:HIGH],...",
+        help="the numbers to tune, e.g. controller.yaw.lam=1:50,controller.pitch.boundary_layer; without "
+        "bounds a decade either side of the base value",
+    )
+    t.add_argument("--budget", required=True, type=int, metavar="N", help="runs to spend (the campaign's runs each)")
+    t.add_argument("--out", required=True, metavar="DIR", help="tuned.toml, report.md, the evaluations (resumed)")
+    t.add_argument("--seed", type=int, default=0, help="the optimiser's seed (default 0)")
+    t.add_argument("--held-out-seed", type=int, default=None, help="the fresh draws' seed (default: campaign's + 1)")
+    t.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
+
     f = sub.add_parser("fit", help="fit a model's parameters to measured open-loop experiments")
     f.add_argument(
         "--inputs",
@@ -529,6 +544,24 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_tune(args) -> int:
+    try:
+        import scipy  # noqa: F401 - the optimiser
+
+        from .campaign.tune import tune
+    except ImportError:
+        raise InputError("tune", "needs scipy: pip install 'smpid-mujoco[campaign]'") from None
+    r = tune(args.campaign, args.fields, args.budget, args.out, seed=args.seed, held_out_seed=args.held_out_seed,
+             quiet=args.quiet)  # fmt: skip
+    if not args.quiet:
+        for name, (success, _) in (("training", r.training["tuned"]), ("held-out", r.held_out["tuned"])):
+            base = (r.training if name == "training" else r.held_out)["base"][0]
+            print(f"{name} draws: {100 * success:.1f} % succeeded tuned, {100 * base:.1f} % with the base values")
+        print(", ".join(f"{k} = {v:.6g}" for k, v in r.tuned.items()))
+        print(f"results in {r.out}: tuned.toml, report.md, evaluations.jsonl")
+    return 0
+
+
 def cmd_fit(args) -> int:
     from .fit import fit
     from .fit.report import figure, fitted_scenario_toml, markdown
@@ -680,6 +713,8 @@ def main(argv: list[str] | None = None) -> int:
                 return cmd_sweep(args)
             if args.command == "fit":
                 return cmd_fit(args)
+            if args.command == "tune":
+                return cmd_tune(args)
             if args.command == "excite":
                 return cmd_excite(args)
             return cmd_scenarios(args)

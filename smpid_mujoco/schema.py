@@ -39,7 +39,7 @@ Integrator = Literal["RK4", "implicitfast", "implicit", "Euler"]
 ControllerKind = Literal["smpid", "fixed-gains", "smc", "boundary-layer", "pid"]
 UpdateSign = Literal["lyapunov", "printed"]
 LmMode = Literal["constant", "eq23"]
-RateEstimator = Literal["exact", "difference", "filtered", "levant"]
+RateEstimator = Literal["exact", "difference", "filtered", "levant", "kalman", "eso"]
 Waveform = Literal["setpoints", "sine", "square", "triangle", "csv"]
 
 
@@ -167,6 +167,10 @@ class AxisControllerConfig:
         (-20.0, 20.0), "1/s^3", "known interval of ki (Assumption 2)", ge=-GAIN, le=GAIN
     )
     conditional_integration: bool = setting(False, doc="freeze E and the gains while the actuator saturates")
+    disturbance_feedforward: bool = setting(
+        False,
+        doc="subtract the observer's lumped-disturbance estimate from the output (sensors.rate = kalman, eso)",
+    )
     adaptation: bool = setting(True, doc="adapt the gains (false: fixed at kp0, kd0, ki0)")
     pid_bandwidth: float = setting(
         5.0, "rad/s", "the conventional PID baseline's triple closed-loop pole", gt=0.0, le=1e3
@@ -316,11 +320,29 @@ class SensorsConfig:
     rate: RateEstimator = setting(
         "exact",
         doc="the rates the controller gets: exact (the plant's) | difference (of the measured angle) | "
-        "filtered (that difference through a first-order filter) | levant (Levant's robust exact differentiator)",
+        "filtered (that difference through a first-order filter) | levant (Levant's robust exact differentiator) | "
+        "kalman (a steady-state Kalman filter on the commanded acceleration) | eso (an extended state observer "
+        "of the rate and the lumped disturbance); the observers filter the angle too",
     )
     rate_bandwidth: float = setting(50.0, "rad/s", "bandwidth of the filtered rate estimate", gt=0.0, le=1e6)
     levant_L: float = setting(
         200.0, "rad/s^2", "Levant's differentiator: a bound of the angle's second derivative", gt=0.0, le=1e8
+    )
+    # the observers' defaults: the best of a grid on the lab scenario (scripts/estimators.py, results/estimators.md)
+    kalman_acceleration_noise: float = setting(
+        0.1, "rad/s^2", "kalman: the std of what the axis's acceleration does beyond the commanded one and the "
+        "disturbance, white over a sample (process noise)", gt=0.0, le=1e6,
+    )  # fmt: skip
+    kalman_disturbance_drift: float = setting(
+        0.05, "rad/s^2/s^0.5", "kalman: how fast the lumped disturbance acceleration drifts (a random walk)",
+        gt=0.0, le=1e6,
+    )  # fmt: skip
+    kalman_measurement_noise: float = setting(
+        0.0, "rad", "kalman: the std of the measured angle; 0 = from the sensors (noise and encoder count)",
+        ge=0.0, le=1.0,
+    )  # fmt: skip
+    eso_bandwidth: float = setting(
+        10.0, "rad/s", "eso: every pole of the observer's error dynamics at exp(-bandwidth * h)", gt=0.0, le=1e5
     )
     delay: int = setting(
         0, "samples", "the command computed at step k is applied from step k + delay (zero before)", ge=0, le=10_000
@@ -450,6 +472,16 @@ class Scenario:
         elif self.plant.actuation == "rotor":
             _check_split_lags(p, "params")
         self._check_controller_model()  # after the plant's own rules: what the plant cannot be is said first
+        self._check_estimators()
+
+    def _check_estimators(self) -> None:
+        for axis in ("yaw", "pitch"):
+            if getattr(self.controller, axis).disturbance_feedforward and self.sensors.rate not in ("kalman", "eso"):
+                raise InputError(
+                    f"controller.{axis}.disturbance_feedforward",
+                    f"needs an observer's disturbance estimate: set sensors.rate = kalman or eso (it is "
+                    f"{self.sensors.rate})",
+                )
 
     def _check_controller_model(self) -> None:
         """The controller's model drives the plant's inputs: an identified model computes motor voltages."""

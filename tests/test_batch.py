@@ -140,6 +140,14 @@ CONDITION_OPTIONS = {
         },
     },  # fmt: skip
     "levant+noise": {"sensors": {"noise_pitch": 1e-3, "rate": "levant", "levant_L": 50.0, "seed": 9}},
+    "kalman+encoders+delay": {
+        "sensors": {"encoder_counts_yaw": 4096, "noise_pitch": 1e-3, "rate": "kalman", "delay": 1, "seed": 4}
+    },
+    "eso+disturbance-feedforward": {
+        "sensors": {"noise_yaw": 1e-3, "rate": "eso", "eso_bandwidth": 20.0, "seed": 2},
+        "controller": {"yaw": {"disturbance_feedforward": True}, "pitch": {"disturbance_feedforward": True}},
+        "disturbance": {"pitch": {"step_value": 0.02, "step_time": 0.5}},
+    },
     "encoder+difference": {"sensors": {"encoder_counts_yaw": 1000, "rate": "difference"}},
     "disturbances": {
         "disturbance": {

@@ -281,7 +281,7 @@ def test_conditions_at_their_defaults_change_nothing():
     [
         (["sensors.encoder_counts_yaw=-1"], "sensors.encoder_counts_yaw: must be >= 0"),
         (["sensors.delay=1.5"], "sensors.delay: must be a whole number, got 1.5"),
-        (['sensors.rate="kalman"'], "sensors.rate: must be one of exact, difference, filtered, levant"),
+        (['sensors.rate="luenberger"'], "sensors.rate: must be one of exact, difference, filtered, levant, kalman"),
         (["sensors.noise_yaw=-0.1"], "sensors.noise_yaw: must be >= 0"),
         (['reference.yaw.waveform="sawtooth"'], "reference.yaw.waveform: must be one of setpoints, sine, square"),
         (['reference.yaw.waveform="csv"'], "reference.yaw.file: waveform = csv needs a CSV file t,yaw,pitch"),

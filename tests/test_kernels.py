@@ -30,7 +30,8 @@ def _random_rows(rng, n):
             dz=float(rng.choice([0.0, 0.05])), sigma=float(rng.choice([0.0, 0.3])), gp=float(rng.uniform(0, 3)),
             gd=float(rng.uniform(0, 3)), gi=float(rng.uniform(0, 3)), kp0=0.1, kd0=-0.2, ki0=0.05,
             proj=float(rng.integers(2)), plo=lo[0], phi_hi=lo[1], dlo=lo[2], dhi=lo[3], ilo=lo[4], ihi=lo[5],
-            freeze=float(rng.integers(2)), kp=0.0, kd=0.0, ki=0.0, E=0.0, ri=0.0, lm=float(rng.uniform(0, 2)),
+            freeze=float(rng.integers(2)), dff=float(rng.integers(2)), kp=0.0, kd=0.0, ki=0.0, E=0.0, ri=0.0,
+            lm=float(rng.uniform(0, 2)),
         )  # fmt: skip
         rows.append(tuple(float(values[k]) for k in law.LAW))
     return rows
@@ -42,9 +43,9 @@ def test_the_compiled_law_is_the_plain_law_bit_for_bit():
     assert output is not law.output  # numba is installed: this really compares two implementations
     for row in _random_rows(rng, 300):
         state = tuple(float(v) for v in rng.normal(0, 2, 6))
-        sample = tuple(float(v) for v in rng.normal(0, 1, 5))
+        sample = tuple(float(v) for v in rng.normal(0, 1, 6))  # xd1, xd2, xd2', x1, x2, the estimated disturbance
         if rng.integers(4) == 0:
-            sample = (sample[0], sample[1], sample[2], sample[0], sample[1])  # s = 0 exactly: the switch is 0
+            sample = (sample[0], sample[1], sample[2], sample[0], sample[1], sample[5])  # s = 0: the switch is 0
         a = law.output(row, *state, *sample)
         b = output(row, *state, *sample)
         assert a == b, (row, state, sample)
@@ -65,7 +66,7 @@ def test_the_law_with_a_zero_row_but_the_gains_is_the_pid():
     row = pid_row(AxisControllerConfig(pid_bandwidth=2.0, pid_plant_damping=0.5), 1e-3)
     kp, kd, ki = row[law.KP], row[law.KD], row[law.KI]
     assert (kp, kd, ki) == (12.0, 5.5, 8.0)  # (s + 2)^3 = s^3 + (kd + a) s^2 + kp s + ki
-    u, e1, e2, _, _ = law.output(row, kp, kd, ki, 0.3, 0.0, 0.0, 1.0, 0.5, 0.25, 0.8, 0.1)
+    u, e1, e2, _, _ = law.output(row, kp, kd, ki, 0.3, 0.0, 0.0, 1.0, 0.5, 0.25, 0.8, 0.1, 7.0)  # dff off: d unread
     assert u == pytest.approx(kp * 0.2 + kd * 0.4 + ki * 0.3 + 0.25, rel=1e-15)
     assert law.update(row, kp, kd, ki, 0.3, 0.0, e1, e2, math.nan, 1.0, False)[3] == pytest.approx(0.3 + 1e-3 * 0.2)
 
@@ -120,12 +121,16 @@ def test_the_conditions_compiled_are_the_plain_ones_bit_for_bit():
     for ties in (0.5, 1.5, 2.5, -0.5, -1.5):  # (angle - start)/q exactly half a count: ties to even
         assert encoder(ties * 0.25, 0.0, 0.25) == k.encoder(ties * 0.25, 0.0, 0.25) == 0.25 * round(ties)
     estimate = jit(k.estimate_rate)
-    for code, c1, c2 in ((1, 0.0, 0.0), (2, math.exp(-0.05), 0.0), (3, 1.5 * math.sqrt(50.0), 1.1 * 50.0)):
+    for code, c in ((1, (0.0, 0.0, 0.0)), (2, (math.exp(-0.05), 0.0, 0.0)), (3, (1.5 * math.sqrt(50.0), 55.0, 0.0)),
+                    (4, (0.2, 15.0, 300.0)), (5, (0.14, 9.0, 120.0))):  # fmt: skip
         a = b = (0.0, 0.0, 0.0)
         for y in np.cumsum(rng.normal(0, 1e-3, 200)):
-            ra, *a = k.estimate_rate(code, 1e-3, c1, c2, *a, float(y))
-            rb, *b = estimate(code, 1e-3, c1, c2, *b, float(y))
+            ra, *a = k.estimate_rate(code, 1e-3, *c, *a, float(y))
+            rb, *b = estimate(code, 1e-3, *c, *b, float(y))
             assert (ra, a) == (rb, b)
+            if code >= k.OBSERVERS:
+                v = float(rng.normal(0, 3))
+                a, b = k.predict(1e-3, tuple(a), v), jit(k.predict)(1e-3, tuple(b), v)
     delayed = jit(k.delayed)
     plain, compiled = [0.0] * 6, np.zeros(6)
     head_a = head_b = 0
@@ -251,8 +256,11 @@ def test_the_control_step_compiled_is_the_plain_one_bit_for_bit():
         kind = ("torque", "rotor")[n % 2]
         R = make_actuation(kind, TRMSParams(), 0.02, 0.07, gravity=bool(n % 3), cross_reaction=bool(n % 5),
                            lag_compensation=0.3 * (n % 4 == 0)).row  # fmt: skip
-        rate = float(n % 4)
-        sensors = (4096.0 * (n % 2), 2048.0, 0.1, -0.2, 1e-3, 2e-3, rate, 1e-3, 50.0, 0.0)
+        rate = n % 6  # every estimator, the observers included
+        c = {2: (0.95, 0.0, 0.0), 3: (20.0, 200.0, 0.0), 4: (0.2, 15.0, 300.0), 5: (0.14, 9.0, 120.0)}.get(
+            rate, (0.0, 0.0, 0.0)
+        )
+        sensors = (4096.0 * (n % 2), 2048.0, 0.1, -0.2, 1e-3, 2e-3, float(rate), 1e-3, *c, *c)
         delay = n % 3
         line = np.array(rng.normal(0, 1, 2 * delay))
         line_copy = line.copy()

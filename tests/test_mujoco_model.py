@@ -213,3 +213,14 @@ def test_frictionloss_is_coulomb_above_breakaway_and_creeps_below_it():
     assert 1e-5 < creep < 1e-3
     assert _yaw_rate_after(0.25 * P.B2_yaw) == pytest.approx(creep / 2, rel=1e-3)
     assert 0.5 * P.B2_yaw / creep == pytest.approx(19.0, rel=0.05)
+
+
+@pytest.mark.parametrize("actuation", ["torque", "rotor"])
+def test_without_a_cross_reaction_lag_the_mujoco_plant_starts_and_yaw_feels_no_reaction(actuation):
+    """kc = 0 (no cross-reaction: the lag's gain is 0, which the reset once divided by): the run starts and
+    the main rotor puts no moment on yaw — MR is 0 at every sample."""
+    from smpid_mujoco.engines.loop import simulate
+    from smpid_mujoco.scenarios import load
+
+    tr = simulate(load("paper", [{"params": {"kc": 0.0}, "run": {"duration": 0.5}, "plant": {"actuation": actuation}}]))
+    assert tr.diverged is None and np.all(tr["cross_reaction"] == 0.0) and np.ptp(tr["main_rotor"]) > 0

@@ -2,7 +2,8 @@
 or a Dask cluster (``smpid-mujoco sweep CAMPAIGN.toml --out DIR``; ``smpid_mujoco.sweep(...)``).
 
 spec.py the campaign file and its draws; run.py one run -> one row; engines.py serial, local pool, Dask;
-sweep.py the directory, its shards and resuming; report.py summary.md, summary.png, worst.rrd.
+sweep.py the directory, its shards and resuming; report.py summary.md, summary.png, worst.rrd; tune.py
+``smpid-mujoco tune`` (fields chosen for the success rate, reported on held-out draws).
 """
 
 from .spec import Campaign, load_campaign

@@ -60,7 +60,8 @@ def law_row(config: AxisControllerConfig, dt: float) -> tuple[float, ...]:
         mp=mp, md=md, mi=mi, dt=dt, adapt=c.adaptation, sign=1.0 if c.update_sign == "lyapunov" else -1.0,
         dz=c.dead_zone, sigma=c.sigma, gp=c.gamma_p, gd=c.gamma_d, gi=c.gamma_i, kp0=c.kp0, kd0=c.kd0,
         ki0=c.ki0, proj=c.projection, plo=plo, phi_hi=phi_hi, dlo=dlo, dhi=dhi, ilo=ilo, ihi=ihi,
-        freeze=c.conditional_integration, kp=c.kp0, kd=c.kd0, ki=c.ki0, E=0.0, ri=0.0, lm=c.lm,
+        freeze=c.conditional_integration, dff=c.disturbance_feedforward, kp=c.kp0, kd=c.kd0, ki=c.ki0, E=0.0,
+        ri=0.0, lm=c.lm,
     )  # fmt: skip
     return tuple(float(values[name]) for name in law.LAW)
 
@@ -71,8 +72,8 @@ def pid_row(config: AxisControllerConfig, dt: float) -> tuple[float, ...]:
     integration as its anti-windup."""
     w = config.pid_bandwidth
     values = dict.fromkeys(law.LAW, 0.0)
-    values.update(dt=dt, freeze=config.conditional_integration, kp=3.0 * w * w, kd=3.0 * w - config.pid_plant_damping,
-                  ki=w**3)  # fmt: skip
+    values.update(dt=dt, freeze=config.conditional_integration, dff=config.disturbance_feedforward, kp=3.0 * w * w,
+                  kd=3.0 * w - config.pid_plant_damping, ki=w**3)  # fmt: skip
     return tuple(float(values[name]) for name in law.LAW)
 
 
@@ -95,10 +96,11 @@ class SlidingModePID:
         self.lm = r[law.LM]
         self.e1 = self.e2 = self.s = self.xd1 = 0.0
 
-    def output(self, xd1: float, xd2: float, xd2_dot: float, x1: float, x2: float) -> float:
-        """u at this sample [rad/s^2], from the reference (xd1, xd1', xd1'') and x (kernels.law.output)."""
+    def output(self, xd1: float, xd2: float, xd2_dot: float, x1: float, x2: float, d: float = 0.0) -> float:
+        """u at this sample [rad/s^2], from the reference (xd1, xd1', xd1''), x and the estimated
+        disturbance d (read with disturbance_feedforward; kernels.law.output)."""
         u, self.e1, self.e2, self.s, self.lm = law.output(
-            self.row, self.kp, self.kd, self.ki, self.E, self.ref_integral, self.lm, xd1, xd2, xd2_dot, x1, x2
+            self.row, self.kp, self.kd, self.ki, self.E, self.ref_integral, self.lm, xd1, xd2, xd2_dot, x1, x2, d
         )
         self.xd1 = xd1
         return u
@@ -135,9 +137,9 @@ class PID:
     def reset(self) -> None:
         self.E = self.ref_integral = self.e1 = self.e2 = self.xd1 = self._s = 0.0
 
-    def output(self, xd1: float, xd2: float, xd2_dot: float, x1: float, x2: float) -> float:
+    def output(self, xd1: float, xd2: float, xd2_dot: float, x1: float, x2: float, d: float = 0.0) -> float:
         u, self.e1, self.e2, self._s, _ = law.output(
-            self.row, self.kp, self.kd, self.ki, self.E, self.ref_integral, 0.0, xd1, xd2, xd2_dot, x1, x2
+            self.row, self.kp, self.kd, self.ki, self.E, self.ref_integral, 0.0, xd1, xd2, xd2_dot, x1, x2, d
         )
         self.xd1 = xd1
         return u

@@ -47,6 +47,18 @@ REF = ("code", "offset", "amplitude", "period", "omega", "w", "a", "b", "c", "x0
 COND = SENSORS + (
     "delay", "dy_step", "dy_time", "dy_amp", "dy_omega", "dp_step", "dp_time", "dp_amp", "dp_omega", "disturbed",
 )  # fmt: skip
+DELAY, DISTURBED = COND.index("delay"), COND.index("disturbed")  # numba reads these as constants
+
+
+def _sensors(k):
+    """A lane's sensors' row (kernels.conditions.SENSORS, the first columns of COND) as a tuple."""
+    return (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11], k[12], k[13])  # SENSORS
+
+
+def _disturbance(k):
+    """A lane's disturbances (COND's dy_step ... disturbed) as kernels.step.control takes them."""
+    d = DELAY + 1
+    return (k[d], k[d + 1], k[d + 2], k[d + 3], k[d + 4], k[d + 5], k[d + 6], k[d + 7], k[DISTURBED])
 
 
 def _constants(a):
@@ -55,7 +67,7 @@ def _constants(a):
     return (  # one per LAW column
         a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
         a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
-        a[22], a[23], a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31], a[32],
+        a[22], a[23], a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31], a[32], a[33],
     )  # fmt: skip
 
 
@@ -123,13 +135,13 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         m_rest = mact[i, 5]
         iy_, iyr_, ip_, ipr_, _, _ = _index(code)
         k = cond[i]
-        sensors = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9])  # kernels.conditions.SENSORS
+        sensors = _sensors(k)
         y_rs = p_rs = (0.0, 0.0, 0.0)  # the rate estimators' states
         head = 0
-        delay = int(k[10])
+        delay = int(k[DELAY])
         delay_line = line[i, : 2 * delay]
-        disturbance = (k[11], k[12], k[13], k[14], k[15], k[16], k[17], k[18], k[19])
-        disturbed = conditioned and k[19] != 0.0
+        disturbance = _disturbance(k)
+        disturbed = conditioned and k[DISTURBED] != 0.0
         rows[i] = n_steps
         status[i] = 0
         kept = (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
@@ -237,10 +249,10 @@ def _mujoco_controls(
         if replay:  # loop.Replay: the given inputs, zero-order held
             ut, um = u_in[i, 0, step], u_in[i, 1, step]
             d_yaw = d_pitch = 0.0
-            if conditioned and c_i[19] != 0.0:
-                t = step * dt
-                d_yaw = _axis_moment(c_i[11], c_i[12], c_i[13], c_i[14], t, dist[i, 0, step])
-                d_pitch = _axis_moment(c_i[15], c_i[16], c_i[17], c_i[18], t, dist[i, 1, step])
+            if conditioned and c_i[DISTURBED] != 0.0:
+                t, d = step * dt, _disturbance(c_i)
+                d_yaw = _axis_moment(d[0], d[1], d[2], d[3], t, dist[i, 0, step])
+                d_pitch = _axis_moment(d[4], d[5], d[6], d[7], t, dist[i, 1, step])
             _record(rec[i], step, yaw, pitch, ut, um, False, False, k[2], k[5])
             _write_inputs(i, rotor, S, ut, um, act, a_main, a_tail, pitch, yaw_rate, pitch_rate, yaw_acc, d_yaw,
                           d_pitch, half, ctrl, qfrc, vy, vp, u_lead, u_lag, u_mth, u_tth, u_mm, u_tm)  # fmt: skip
@@ -259,12 +271,12 @@ def _mujoco_controls(
                 Rp, times[1, i], values[1, i], held_n[1, i], step * dt, x[7], x[8], x[9]
             )
         rs = rate_state[i]
-        sensors = (c_i[0], c_i[1], c_i[2], c_i[3], c_i[4], c_i[5], c_i[6], c_i[7], c_i[8], c_i[9])
-        disturbance = (c_i[11], c_i[12], c_i[13], c_i[14], c_i[15], c_i[16], c_i[17], c_i[18], c_i[19])
+        sensors = _sensors(c_i)
+        disturbance = _disturbance(c_i)
         noise_yp = (noise[i, 0, step], noise[i, 1, step]) if conditioned else (0.0, 0.0)
-        disturbed = conditioned and c_i[19] != 0.0
+        disturbed = conditioned and c_i[DISTURBED] != 0.0
         dist_yp = (dist[i, 0, step], dist[i, 1, step]) if disturbed else (0.0, 0.0)
-        delay = int(c_i[10])
+        delay = int(c_i[DELAY])
         y_law = (cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM])
         p_law = (cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM])
         out = _control(
@@ -344,7 +356,9 @@ if COMPILED:
     _write_inputs = njit(cache=True)(_write_inputs)
     # kernels/standard.py's (their callees compiled with them); the RK4 step inlined: 15 % faster lanes
     _rk4, _torque_inputs = jit(_rk4, inline=True), jit(_torque_inputs)
-    _constants, _row, _record = (njit(cache=True)(f) for f in (_constants, _row, _record))
+    _constants, _row, _record, _sensors, _disturbance = (
+        njit(cache=True)(f) for f in (_constants, _row, _record, _sensors, _disturbance)
+    )
     _axis_moment, _within, _sample, _index = (jit(f) for f in (_axis_moment, _within, _sample, _index))
     _model_rk4 = jit(_model_rk4, inline=True)
     _control = jit(_control, inline=True)  # kernels/step.py's control step and its callees, inlined

@@ -105,9 +105,11 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
         rp, rp_d, rp_dd = ref_pitch(t) if pitch_ref is None else pitch_ref
 
         # ---- the law on both axes (kernels.law.output), yaw then pitch ----
-        v_yaw, y_e1, y_e2, y_s, y_lm = law_output(yc, y_kp, y_kd, y_ki, y_E, y_ri, y_lm, ry, ry_d, ry_dd, yaw, yaw_rate)
+        v_yaw, y_e1, y_e2, y_s, y_lm = law_output(
+            yc, y_kp, y_kd, y_ki, y_E, y_ri, y_lm, ry, ry_d, ry_dd, yaw, yaw_rate, 0.0
+        )  # no observer here: no estimated disturbance
         v_pitch, p_e1, p_e2, p_s, p_lm = law_output(
-            pc, p_kp, p_kd, p_ki, p_E, p_ri, p_lm, rp, rp_d, rp_dd, pitch, pitch_rate
+            pc, p_kp, p_kd, p_ki, p_E, p_ri, p_lm, rp, rp_d, rp_dd, pitch, pitch_rate, 0.0
         )
         y_xd1, p_xd1 = ry, rp
         if not isfinite(v_yaw + v_pitch):  # loop._loop's check: the controller's state is no longer a number

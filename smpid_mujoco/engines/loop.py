@@ -57,10 +57,12 @@ class ClosedLoop:
         # an identified model's actuation takes the body state (ModelVoltages.measure)
         self._measure = getattr(self.actuation, "measure", None)
 
-    def __call__(self, t, yaw, pitch, yaw_rate, pitch_rate, ry, ry_d, ry_dd, rp, rp_d, rp_dd):
+    def __call__(self, t, yaw, pitch, yaw_rate, pitch_rate, ry, ry_d, ry_dd, rp, rp_d, rp_dd, d_yaw=0.0, d_pitch=0.0):
+        """The plant's inputs for this sample and the row's policy columns; d_yaw, d_pitch: the lumped
+        disturbances an extended state observer estimates (the law subtracts them where told to)."""
         cy, cp = self.yaw, self.pitch
-        v_yaw = cy.output(ry, ry_d, ry_dd, yaw, yaw_rate)
-        v_pitch = cp.output(rp, rp_d, rp_dd, pitch, pitch_rate)
+        v_yaw = cy.output(ry, ry_d, ry_dd, yaw, yaw_rate, d_yaw)
+        v_pitch = cp.output(rp, rp_d, rp_dd, pitch, pitch_rate, d_pitch)
         if self._measure is not None:  # an identified model's actuation estimates its rotors from the body state
             self._measure(yaw, pitch, yaw_rate, pitch_rate)
         u_tail, u_main, sat_tail, sat_main = self.actuation.apply(v_yaw, v_pitch, pitch)
@@ -190,13 +192,17 @@ def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
                 break
         else:
             seen = (yaw, pitch, yaw_rate, pitch_rate)
+            estimated = (0.0, 0.0)
             if sensors is not None:  # what the controller sees (conditions.Sensors)
                 seen = sensors.measure(n, yaw, pitch, yaw_rate, pitch_rate)
-            out = policy(t, *seen, ry, ry_d, ry_dd, rp, rp_d, rp_dd)
+                estimated = sensors.disturbances
+            out = policy(t, *seen, ry, ry_d, ry_dd, rp, rp_d, rp_dd, *estimated)
             u_tail, u_main = out[0], out[1]
             if closed and not math.isfinite(out[2] + out[3]):
                 diverged = _not_finite(t, n, out[2], out[3])
                 break
+            if sensors is not None:  # an observer takes the commanded accelerations (open loop: none known)
+                sensors.advance(*((out[2], out[3]) if closed else (0.0, 0.0)))
             if delay is not None:
                 u_tail, u_main = delay(u_tail, u_main)
             moments = (0.0, 0.0)

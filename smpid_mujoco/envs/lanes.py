@@ -24,7 +24,7 @@ import numpy as np
 from gymnasium.vector.utils import batch_space
 
 from ..engines.batch import condition_row
-from ..engines.batch_kernel import COND, REF
+from ..engines.batch_kernel import COND, DELAY, DISTURBED, REF
 from ..errors import InputError
 from ..kernels import conditions, episode, identified, jit, reference, standard
 from ..kernels.bounds import within
@@ -50,14 +50,14 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
         code = model[i]
         a_tail, a_main, u_tail, u_main = episode.voltages(actions[i, 0], actions[i, 1], limits[i, 0], limits[i, 1])
         k = cond[i]
-        if k[10] > 0.0:  # conditions.Delay
-            u_tail, u_main, head[i] = conditions.delayed(line[i, : 2 * int(k[10])], head[i], u_tail, u_main)
+        if k[DELAY] > 0.0:  # conditions.Delay
+            u_tail, u_main, head[i] = conditions.delayed(line[i, : 2 * int(k[DELAY])], head[i], u_tail, u_main)
         step = n[i]
         d_yaw = d_pitch = 0.0
-        if k[19] != 0.0:  # conditions.Disturbance
-            t = step * dt[i]
-            d_yaw = conditions.axis_moment(k[11], k[12], k[13], k[14], t, dist[i, 0, step])
-            d_pitch = conditions.axis_moment(k[15], k[16], k[17], k[18], t, dist[i, 1, step])
+        if k[DISTURBED] != 0.0:  # conditions.Disturbance
+            t, d = step * dt[i], DELAY + 1
+            d_yaw = conditions.axis_moment(k[d], k[d + 1], k[d + 2], k[d + 3], t, dist[i, 0, step])
+            d_pitch = conditions.axis_moment(k[d + 4], k[d + 5], k[d + 6], k[d + 7], t, dist[i, 1, step])
         xi = x[i]
         failed = False
         if code == 0:  # AnalyticPlant.step, rotor actuation
@@ -89,10 +89,12 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
         left = not within(bounds[i, 0], bounds[i, 1], yaw, pitch, yaw_rate, pitch_rate)
         # ---- TRMSEnv._observation: the sensors at sample n, the references at t_n ----
         r = rate_state[i]
+        S = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11], k[12], k[13])  # SENSORS
         seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, ys, ps = conditions.measure(
-            (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9]), noise[i, 0, step], noise[i, 1, step],
-            (r[0, 0], r[0, 1], r[0, 2]), (r[1, 0], r[1, 1], r[1, 2]), yaw, pitch, yaw_rate, pitch_rate,
+            S, noise[i, 0, step], noise[i, 1, step], (r[0, 0], r[0, 1], r[0, 2]), (r[1, 0], r[1, 1], r[1, 2]),
+            yaw, pitch, yaw_rate, pitch_rate,
         )  # fmt: skip
+        ys, ps = conditions.advance(S, ys, ps, 0.0, 0.0)  # TRMSEnv: an observer knows no commanded acceleration
         r[0, 0], r[0, 1], r[0, 2] = ys
         r[1, 0], r[1, 1], r[1, 2] = ps
         t = step * dt[i]

@@ -146,6 +146,8 @@ class TRMSEnv(gym.Env):
         seen = state
         if self._sensors is not None:
             seen = self._sensors.measure(self._n, yaw, pitch, yaw_rate, pitch_rate)
+            # an observer here knows no commanded acceleration: the agent's actions are voltages
+            self._sensors.advance(0.0, 0.0)
         t = self._n * self._run.run.control_period
         ry, ry_d, ry_dd = self._refs[0](t)
         rp, rp_d, rp_dd = self._refs[1](t)

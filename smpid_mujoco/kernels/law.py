@@ -9,6 +9,9 @@ gains with the sample-n values). With e1 = xd1 - x1, e2 = xd2 - x2, E = int e1:
           + xd2' + 2 lam e2 + lam^2 e1 + (k + rho + Lm) sw(s)          eqs. (17), (18), (20), (26)
     kp'   = gamma_p (sign s e1 - sigma (kp - kp0)), likewise kd (e2), ki (E)   eq. (15), Lyapunov sign
 
+With disturbance feed-forward (``dff``, active disturbance rejection: Z. Gao, Proc. ACC 2003) u is less
+the lumped disturbance acceleration d an extended state observer estimates (kernels/conditions.py).
+
 sw(s) = sgn(s), or sat(s/phi) with a boundary layer phi > 0 (Slotine & Li 1991, 7.2); Lm constant or
 eq. (23)'s bound from the known intervals; no adaptation while |s| < dead zone; projection onto the
 known intervals; nothing advances while the actuator saturates under conditional integration. The
@@ -24,15 +27,16 @@ from __future__ import annotations
 LAW = (
     "lam", "lam2", "k_sum", "phi", "eq23", "mp", "md", "mi", "dt", "adapt", "sign", "dz", "sigma",
     "gp", "gd", "gi", "kp0", "kd0", "ki0", "proj", "plo", "phi_hi", "dlo", "dhi", "ilo", "ihi", "freeze",
-    "kp", "kd", "ki", "E", "ri", "lm",
+    "dff", "kp", "kd", "ki", "E", "ri", "lm",
 )  # fmt: skip
 (LAM, LAM2, K_SUM, PHI, EQ23, MP, MD, MI, DT, ADAPT, SIGN, DZ, SIGMA, GP, GD, GI, KP0, KD0, KI0, PROJ, PLO,
- PHI_HI, DLO, DHI, ILO, IHI, FREEZE, KP, KD, KI, E0, RI, LM) = range(len(LAW))  # fmt: skip
+ PHI_HI, DLO, DHI, ILO, IHI, FREEZE, DFF, KP, KD, KI, E0, RI, LM) = range(len(LAW))  # fmt: skip
 
 
-def output(c, kp, kd, ki, E, ri, lm, xd1, xd2, xd2_dot, x1, x2):
-    """u at this sample [rad/s^2] from the reference (xd1, xd1', xd1'') and the state (x1, x2):
-    (u, e1, e2, s, Lm) — the errors and s the update needs, Lm as eq. (23) has it now."""
+def output(c, kp, kd, ki, E, ri, lm, xd1, xd2, xd2_dot, x1, x2, d):
+    """u at this sample [rad/s^2] from the reference (xd1, xd1', xd1''), the state (x1, x2) and the
+    estimated disturbance d (used where the row's ``dff`` is on): (u, e1, e2, s, Lm) — the errors and s
+    the update needs, Lm as eq. (23) has it now."""
     e1 = xd1 - x1
     e2 = xd2 - x2
     lam = c[LAM]
@@ -46,6 +50,8 @@ def output(c, kp, kd, ki, E, ri, lm, xd1, xd2, xd2_dot, x1, x2):
         switch = 0.0 if s == 0.0 else (1.0 if s > 0.0 else -1.0)
     u_pid = kp * e1 + kd * e2 + ki * E
     u_r = xd2_dot + 2.0 * lam * e2 + c[LAM2] * e1 + (c[K_SUM] + lm) * switch
+    if c[DFF] != 0.0:
+        return u_pid + u_r - d, e1, e2, s, lm
     return u_pid + u_r, e1, e2, s, lm
 
 

@@ -1,6 +1,6 @@
 """One control step of a closed-loop lane, written once for every lane engine: what the sensors give,
-the law's output on both axes, the check that it is a number, the actuation, the delay line, the
-disturbances, and the law's update — in the order smpid_mujoco.engines.loop runs them through its
+the law's output on both axes, the check that it is a number, the observers' prediction, the actuation,
+the delay line, the disturbances, and the law's update — in the order smpid_mujoco.engines.loop runs them through its
 objects (ClosedLoop, conditions.Sensors / Delay / Disturbance).
 
 The analytic lanes (engines/batch_kernel.py ``_lanes``) and the MuJoCo lanes (``_mujoco_controls``) call
@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from .actuation import actuate
-from .conditions import axis_moment, delayed, measure
+from .conditions import advance, axis_moment, delayed, disturbance_estimate, measure
 from .identified import actuate as model_actuate
 from .identified import measured
 from .law import output, update
@@ -43,17 +43,25 @@ def control(
     ry, ry_d, ry_dd = ref_yaw
     rp, rp_d, rp_dd = ref_pitch
     seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate = state
-    if conditioned:  # what the controller sees (conditions.Sensors.measure)
+    d_yaw_hat = d_pitch_hat = 0.0
+    if conditioned:  # what the controller sees (conditions.Sensors.measure), an observer's disturbances
         seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, y_rate, p_rate = measure(
             sensors, noise[0], noise[1], y_rate, p_rate, yaw, pitch, yaw_rate, pitch_rate
         )
+        d_yaw_hat, d_pitch_hat = disturbance_estimate(sensors, y_rate), disturbance_estimate(sensors, p_rate)
     ykp, ykd, yki, yE, yri, ylm = y_law
     pkp, pkd, pki, pE, pri, plm = p_law
-    v_yaw, ye1, ye2, ys, ylm = output(cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate)
-    v_pitch, pe1, pe2, ps, plm = output(cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, seen_pitch, seen_pitch_rate)
+    v_yaw, ye1, ye2, ys, ylm = output(
+        cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate, d_yaw_hat
+    )
+    v_pitch, pe1, pe2, ps, plm = output(
+        cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, seen_pitch, seen_pitch_rate, d_pitch_hat
+    )
     if not math.isfinite(v_yaw + v_pitch):  # the controller's state left the numbers
         return (False, v_yaw, v_pitch, 0.0, 0.0, False, False, 0.0, 0.0, y_law, p_law, y_rate, p_rate, estimate,
                 act_state, head)  # fmt: skip
+    if conditioned:  # an observer takes the commanded accelerations (conditions.Sensors.advance)
+        y_rate, p_rate = advance(sensors, y_rate, p_rate, v_yaw, v_pitch)
     if code != 0:  # ModelVoltages.measure, then .apply
         m_iy, m_ip, m_gravity, m_cross, m_lag = model_act
         estimate = measured(code, K, estimate, seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate)

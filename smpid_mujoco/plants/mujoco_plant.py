@@ -136,6 +136,14 @@ class MujocoPlant:
         self.reset(InitialState())
 
     # ---- the plant interface ----
+    def _lag_state(self, mr: float, u: float) -> float:
+        """The cross-reaction lag's state that makes MR = mr with the lead at ``u``. Without a lag part
+        (kc = 0, or T0 = Tp: its gain is 0) MR is the lead's alone and cannot start elsewhere: the lag rests
+        at its input."""
+        if self._g_lag == 0.0:
+            return u
+        return (-mr - self._g_lead * u) / self._g_lag
+
     def reset(self, initial: InitialState) -> None:
         m, d, p = self.model, self.data, self.params
         mujoco.mj_resetData(m, d)
@@ -147,11 +155,11 @@ class MujocoPlant:
             d.act[self._a_main] = volts
             d.act[self._a_tail] = tau2 / p.tail_motor_gain
             d.act[self._a_lead] = volts  # the same lag of u1 as the main motor
-            d.act[self._a_lag] = (-mr - self._g_lead * volts) / self._g_lag
+            d.act[self._a_lag] = self._lag_state(mr, volts)
         else:
             self._tau1, self._tau2 = tau1, tau2
             d.ctrl[self._u_lead] = d.ctrl[self._u_lag] = tau1
-            d.act[self._a_lag] = (-mr - self._g_lead * tau1) / self._g_lag
+            d.act[self._a_lag] = self._lag_state(mr, tau1)
         mujoco.mj_forward(m, d)
         if WARNINGS:
             self._check_warnings()

@@ -1,0 +1,319 @@
+"""``smpid-mujoco tune CAMPAIGN.toml --fields F,... --budget N --out DIR``: the named fields of the campaign's
+scenario chosen to maximise its success rate (then to lower its error integral), every evaluation the
+campaign's runs as one batch of lanes, and the result reported on draws it was not tuned on.
+
+The optimiser is scipy's differential evolution (R. Storn, K. Price, "Differential evolution — a simple and
+efficient heuristic for global optimization over continuous spaces", J. Global Optimization 11, 1997):
+derivative-free, for the piecewise-constant success rate a gradient cannot see; a whole generation is one
+call (``vectorized``), so a generation's candidates × the campaign's runs are lanes of one batch. Fields
+whose bounds span more than a decade are searched on a log scale. Seeded (``--seed``): the same command
+gives the same candidates and the same result.
+
+The objective of a candidate, minimised: (1 - success rate) + c / (1 + c) / (runs + 1), with c the mean of
+both axes' integral of |error| (IAE) over the runs — the cost term is worth less than one run's success, so
+the success rate comes first. The candidates' values are laid over the campaign's ``[set]``, so they reach
+the scenario before its draws, and the controller's model is what the base and [set] fix
+(docs/campaigns.md).
+
+DIR gets ``evaluations.jsonl`` (every candidate evaluated: its values, success, cost, objective — written as
+it goes, so a stopped tuning started again with the same command reads back what it had and goes on from
+there), ``tune.json`` (what was asked: a second tuning into DIR must ask the same), ``tuned.toml`` (the base
+scenario with [set] and the tuned values: it loads in ``simulate``) and ``report.md`` (success against
+evaluations, the tuned values, and the base and tuned values' success on the training draws and on fresh
+draws of the held-out seed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..config import dict_to_toml, nested
+from ..errors import InputError
+from ..scenarios import controller_model, scenario_data
+from .report import wilson
+from .run import run_rows
+from .spec import Campaign, load_campaign
+
+# the fields' defaults without bounds: a decade either side of the base value (a positive number)
+DECADE = 10.0
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str
+    low: float
+    high: float
+    base: float
+
+    @property
+    def log(self) -> bool:
+        """Searched on a log scale: bounds of one sign spanning more than a decade."""
+        return self.low > 0.0 and self.high / self.low > DECADE
+
+    def unit(self, value: float) -> float:
+        """Where ``value`` sits in [0, 1] of the range (the inverse of :meth:`value`)."""
+        if self.log:
+            return (math.log(value) - math.log(self.low)) / (math.log(self.high) - math.log(self.low))
+        return (value - self.low) / (self.high - self.low)
+
+    def value(self, u: float) -> float:
+        """The field's value at u in [0, 1] of its range."""
+        if self.log:
+            return float(math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low))))
+        return float(self.low + u * (self.high - self.low))
+
+
+def parse_fields(text: str, campaign: Campaign) -> list[Field]:
+    """``name[=low:high],...``: each a number of the campaign's scenario (base and [set]); without bounds, a
+    decade either side of its (positive) base value."""
+    base = scenario_data(campaign.base, [nested(campaign.fixed)], option="--fields")
+    fields = []
+    for item in (t.strip() for t in text.split(",")):
+        if not item:
+            continue
+        name, _, bounds = item.partition("=")
+        name = name.strip()
+        node = base
+        for part in name.split("."):
+            if not isinstance(node, dict) or part not in node:
+                raise InputError("--fields", f"{name}: the campaign's scenario has no such field")
+            node = node[part]
+        if isinstance(node, bool) or not isinstance(node, int | float):
+            raise InputError("--fields", f"{name}: only numbers can be tuned; it is {node!r}")
+        value = float(node)
+        if bounds:
+            try:
+                low, high = (float(b) for b in bounds.split(":"))
+            except ValueError:
+                raise InputError("--fields", f"{name}: bounds must be low:high, got {bounds!r}") from None
+        elif value > 0.0:
+            low, high = value / DECADE, value * DECADE
+        else:
+            raise InputError("--fields", f"{name} = {value:g}: give its bounds as {name}=low:high")
+        if not (math.isfinite(low) and math.isfinite(high) and low < high):
+            raise InputError("--fields", f"{name}: bounds must be finite with low < high, got {low:g}:{high:g}")
+        fields.append(Field(name, low, high, value))
+    if not fields:
+        raise InputError("--fields", "name at least one field, e.g. controller.yaw.lam=1:50")
+    if len({f.name for f in fields}) != len(fields):
+        raise InputError("--fields", "a field is named twice")
+    return fields
+
+
+def evaluate(campaign: Campaign, values: list[dict]) -> list[tuple[float, float]]:
+    """(success rate, cost) of each candidate (a {field: value} dict laid over [set]) on the campaign's
+    runs, all candidates' runs as lanes where they can be (run.run_rows)."""
+    out = []
+    for v in values:
+        c = dataclasses.replace(campaign, fixed={**campaign.fixed, **v})
+        rows = run_rows(c, range(c.runs), batch=True)
+        success = sum(bool(r["success"]) for r in rows) / len(rows)
+        worst = c.scenario(0, 0)[0].run.duration * math.pi  # the IAE of a run that has none (diverged early)
+        iae = [
+            sum(worst if r.get(f"{a}.iae") is None or not math.isfinite(r[f"{a}.iae"]) else r[f"{a}.iae"] for a in AX)
+            for r in rows
+        ]
+        out.append((success, float(np.mean(iae))))
+    return out
+
+
+AX = ("yaw", "pitch")
+
+
+def objective(success: float, cost: float, runs: int) -> float:
+    """Minimised (module docstring): the failure rate first, the cost a tie-break worth less than one run."""
+    return (1.0 - success) + cost / (1.0 + cost) / (runs + 1)
+
+
+@dataclass
+class TuneResult:
+    fields: list[Field]
+    tuned: dict
+    evaluations: list[dict]
+    training: dict  # {"base": (success, cost), "tuned": ...}
+    held_out: dict
+    out: Path
+
+
+def tune(
+    campaign: Campaign | str | os.PathLike,
+    fields: str | list[Field],
+    budget: int,
+    out: str | os.PathLike,
+    *,
+    seed: int = 0,
+    held_out_seed: int | None = None,
+    quiet: bool = False,
+) -> TuneResult:
+    """Tune ``fields`` of ``campaign`` with at most ``budget`` runs (module docstring) into ``out``."""
+    from scipy.optimize import differential_evolution
+
+    if not isinstance(campaign, Campaign):
+        campaign = load_campaign(campaign)
+    if isinstance(fields, str):
+        fields = parse_fields(fields, campaign)
+    runs = campaign.runs
+    d = len(fields)
+    per_generation = max(5, 3 * d)  # candidates per generation
+    generations = budget // runs // per_generation
+    if generations < 2:
+        raise InputError(
+            "--budget",
+            f"= {budget} runs is fewer than two generations of {per_generation} candidates × the campaign's {runs} "
+            f"runs; allowed: >= {2 * per_generation * runs} (or fewer cases)",
+        )
+    held_out_seed = campaign.seed + 1 if held_out_seed is None else held_out_seed
+    if held_out_seed == campaign.seed:
+        raise InputError("--held-out-seed", f"must differ from the campaign's seed {campaign.seed}")
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", f"{out} is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    asked = {"campaign": campaign.to_toml_dict(), "fields": [dataclasses.asdict(f) for f in fields],
+             "budget": budget, "seed": seed, "held_out_seed": held_out_seed}  # fmt: skip
+    _check_asked(out / "tune.json", asked)
+    log = out / "evaluations.jsonl"
+    known = _read_log(log)
+
+    def values_of(u) -> dict:
+        return {f.name: f.value(float(x)) for f, x in zip(fields, u)}
+
+    evaluations: list[dict] = []
+    bar = None
+    if not quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=generations * per_generation, unit="candidate", desc="tune", leave=False)
+
+    def f(U: np.ndarray) -> np.ndarray:
+        U = np.atleast_2d(U.T).T if U.ndim == 1 else U
+        candidates = [values_of(U[:, j]) for j in range(U.shape[1])]
+        keys = [json.dumps([candidate[k] for k in candidate]) for candidate in candidates]
+        todo = [c for c, k in zip(candidates, keys) if k not in known]
+        fresh = dict(zip((json.dumps(list(c.values())) for c in todo), evaluate(campaign, todo)))
+        scores = []
+        with open(log, "a") as fh:
+            for candidate, key in zip(candidates, keys):
+                if key not in known:
+                    success, cost = fresh[key]
+                    known[key] = {"values": candidate, "success": success, "cost": cost,
+                                  "objective": objective(success, cost, runs)}  # fmt: skip
+                    fh.write(json.dumps(known[key]) + "\n")
+                evaluations.append(known[key])
+                scores.append(known[key]["objective"])
+            fh.flush()
+            os.fsync(fh.fileno())
+        if bar is not None:
+            bar.update(len(candidates))
+        return np.array(scores)
+
+    # the base values are one of the first generation's candidates (where inside the bounds): the tuned
+    # values are then never worse than the base on the training draws
+    inside = all(fl.low <= fl.base <= fl.high for fl in fields)
+    x0 = [fl.unit(fl.base) for fl in fields] if inside else None
+    try:
+        result = differential_evolution(
+            f, [(0.0, 1.0)] * d, popsize=max(1, per_generation // d), maxiter=generations - 1, rng=seed,
+            vectorized=True, updating="deferred", polish=False, tol=0.0, init="latinhypercube", x0=x0,
+        )  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    best = min(evaluations, key=lambda e: e["objective"])  # the best evaluated (DE's own best is among them)
+    tuned = best["values"]
+    base_values = {fl.name: fl.base for fl in fields}
+    fresh_draws = dataclasses.replace(campaign, seed=held_out_seed)
+    training = dict(zip(("base", "tuned"), evaluate(campaign, [base_values, tuned])))
+    held_out = dict(zip(("base", "tuned"), evaluate(fresh_draws, [base_values, tuned])))
+    _write(out / "tuned.toml", _tuned_toml(campaign, tuned))
+    res = TuneResult(fields, tuned, evaluations, training, held_out, out)
+    _write(out / "report.md", report(res, campaign, held_out_seed, per_generation, result.nit))
+    return res
+
+
+def _check_asked(path: Path, asked: dict) -> None:
+    """A tuning resumed into DIR must be the same tuning (its evaluations would answer another question)."""
+    text = json.dumps(asked, sort_keys=True, indent=1)
+    if path.exists():
+        if path.read_text() != text:
+            raise InputError("--out", f"{path.parent} holds another tuning (see its tune.json); give another directory")
+        return
+    _write(path, text)
+
+
+def _read_log(path: Path) -> dict:
+    """The evaluations a stopped tuning had made, by their values (a torn last line is left out)."""
+    known = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            try:
+                e = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            known[json.dumps(list(e["values"].values()))] = e
+    return known
+
+
+def _write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)  # atomic: the old file or the new one
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _tuned_toml(campaign: Campaign, tuned: dict) -> str:
+    """The base scenario with [set] and the tuned values; [controller.model] left out where it is what
+    loading resolves anyway (the plant's), so that the file's [params] keep deciding it."""
+    data = scenario_data(campaign.base, [nested(campaign.fixed), nested(tuned)], option="tuned")
+    if controller_model({**data}, None) == data["controller"]["model"]:
+        del data["controller"]["model"]
+    head = f"# {data['name']} tuned by smpid-mujoco tune: {', '.join(f'{k} = {v:.6g}' for k, v in tuned.items())}\n"
+    return head + dict_to_toml(data)
+
+
+def _rate(success: float, runs: int) -> str:
+    lo, hi = wilson(round(success * runs), runs)
+    return f"{100 * success:.1f} % ({100 * lo:.1f}–{100 * hi:.1f})"
+
+
+def report(r: TuneResult, campaign: Campaign, held_out_seed: int, per_generation: int, generations: int) -> str:
+    runs = campaign.runs
+    lines = [
+        f"# Tuning of campaign {campaign.name}",
+        "",
+        f"Base scenario `{campaign.base if isinstance(campaign.base, str) else campaign.base.name}`, {runs} runs "
+        f"per evaluation (seed {campaign.seed}); differential evolution, {per_generation} candidates × "
+        f"{generations + 1} generations = {len(r.evaluations)} evaluations, {len(r.evaluations) * runs} runs.",
+        "",
+        "| field | base | tuned | bounds |",
+        "|---|---|---|---|",
+        *(
+            f"| `{f.name}` | {f.base:.6g} | {r.tuned[f.name]:.6g} | {f.low:g} … {f.high:g}{' (log)' if f.log else ''} |"
+            for f in r.fields
+        ),  # fmt: skip
+        "",
+        "| values | training draws (seed " + f"{campaign.seed}) | held-out draws (seed {held_out_seed}) |",
+        "|---|---|---|",
+        f"| base | {_rate(r.training['base'][0], runs)} | {_rate(r.held_out['base'][0], runs)} |",
+        f"| tuned | {_rate(r.training['tuned'][0], runs)} | {_rate(r.held_out['tuned'][0], runs)} |",
+        "",
+        "Success (95 % Wilson interval) by the campaign's [success] rule. Best success so far against evaluations:",
+        "",
+        "| evaluations | best success |",
+        "|---|---|",
+    ]
+    best = 0.0
+    for k, e in enumerate(r.evaluations, 1):
+        best = max(best, e["success"])
+        if k % per_generation == 0 or k == len(r.evaluations):
+            lines.append(f"| {k} | {100 * best:.1f} % |")
+    return "\n".join(lines) + "\n"

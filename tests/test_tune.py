@@ -1,0 +1,110 @@
+"""smpid-mujoco tune: seeded and reproducible, resumable after a stop, its reported success the campaign's
+own (a sweep of tuned.toml's values gives the same rate), tuned.toml loadable, bad requests one line."""
+
+import json
+import os
+
+import pytest
+from conftest import one_line_error, run_cli
+
+from smpid_mujoco.campaign import load_campaign, sweep
+from smpid_mujoco.campaign.tune import tune
+from smpid_mujoco.scenarios import load
+
+pytest.importorskip("scipy")
+
+CAMPAIGN = """
+name = "tiny"
+base = "paper"
+cases = 4
+seed = 11
+worst = 0
+[set]
+plant.kind = "analytic"
+run.duration = 5.0
+[vary]
+params.I1 = {relative = 0.3}
+params.I2 = {relative = 0.3}
+initial.yaw = {uniform = [0.2, 0.8]}
+[success]
+tolerance = 0.0056
+settle_by = 3.0
+unsaturated_last = 0.0
+"""
+FIELDS = "controller.pitch.lam=10:60,controller.yaw.lam=10:60"
+BUDGET = 2 * 6 * 4  # two generations of six candidates, four runs each
+
+
+@pytest.fixture(scope="module")
+def campaign_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("tune") / "tiny.toml"
+    path.write_text(CAMPAIGN)
+    return path
+
+
+@pytest.fixture(scope="module")
+def tuned(campaign_file, tmp_path_factory):
+    return tune(campaign_file, FIELDS, BUDGET, tmp_path_factory.mktemp("out"), seed=3, quiet=True)
+
+
+def test_a_tuning_is_reproducible_and_resumes_where_it_stopped(campaign_file, tuned, tmp_path):
+    assert len(tuned.evaluations) == BUDGET // 4
+    again = tune(campaign_file, FIELDS, BUDGET, tmp_path / "a", seed=3, quiet=True)
+    assert again.tuned == tuned.tuned and again.evaluations == tuned.evaluations
+    # stopped after three evaluations, the last line torn: started again, the same tuning
+    log = tmp_path / "a" / "evaluations.jsonl"
+    lines = log.read_text().splitlines()
+    log.write_text("\n".join(lines[:3]) + "\n" + lines[3][:20])
+    resumed = tune(campaign_file, FIELDS, BUDGET, tmp_path / "a", seed=3, quiet=True)
+    assert resumed.tuned == tuned.tuned and resumed.evaluations == tuned.evaluations
+    assert len([json.loads(x) for x in log.read_text().splitlines()[:3]]) == 3
+    other = tune(campaign_file, FIELDS, BUDGET, tmp_path / "b", seed=4, quiet=True)
+    assert other.evaluations[1]["values"] != tuned.evaluations[1]["values"]  # the seed decides the candidates
+
+
+def test_the_reported_success_is_the_campaigns_own_on_both_draws(campaign_file, tuned, tmp_path):
+    """tune's evaluation against sweep's: the campaign with the tuned values in [set], on the training
+    seed and on the held-out one, gives the rates the report states; tuned.toml carries the values."""
+    c = load_campaign(campaign_file)
+    base = {"controller.pitch.lam": 30.0, "controller.yaw.lam": 30.0}
+    for seed, rates in ((11, tuned.training), (12, tuned.held_out)):
+        for which, values in (("base", base), ("tuned", tuned.tuned)):
+            c2 = c.__class__(**{**c.__dict__, "fixed": {**c.fixed, **values}, "seed": seed})
+            out = tmp_path / f"sweep{seed}{which}"
+            rows = sweep(c2, out, engine_name="serial", quiet=True, report=False).table
+            assert sum(rows.column("success").to_pylist()) / rows.num_rows == rates[which][0], (seed, which)
+    assert tuned.training["base"][0] != tuned.held_out["base"][0]  # the two seeds' draws differ here
+    text = (tuned.out / "report.md").read_text()
+    assert f"{100 * tuned.held_out['tuned'][0]:.1f} %" in text
+    s = load(str(tuned.out / "tuned.toml"))
+    assert s.controller.pitch.lam == tuned.tuned["controller.pitch.lam"]
+    assert s.controller.yaw.lam == tuned.tuned["controller.yaw.lam"]
+    assert all(10.0 <= e["values"]["controller.pitch.lam"] <= 60.0 for e in tuned.evaluations)
+    assert 0.0 < tuned.training["tuned"][0] and tuned.training["tuned"][0] >= tuned.training["base"][0]
+    # the base values (lam = 30) are among the first candidates: the tuned ones are no worse on training
+    assert tuned.evaluations[0]["values"] == {"controller.pitch.lam": 30.0, "controller.yaw.lam": 30.0}
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["--fields", "controller.pitch.nothing"], "--fields: controller.pitch.nothing: the campaign's scenario has"),
+        (["--fields", "controller.kind"], "--fields: controller.kind: only numbers can be tuned"),
+        (["--fields", "controller.pitch.lam=5"], "--fields: controller.pitch.lam: bounds must be low:high"),
+        (["--fields", "controller.pitch.lam=5:1"], "--fields: controller.pitch.lam: bounds must be finite"),
+        (["--fields", "controller.pitch.lam", "--budget", "10"], "--budget: = 10 runs is fewer than two generations"),
+        (["--fields", "controller.pitch.lam", "--held-out-seed", "11"], "--held-out-seed: must differ"),
+    ],
+)
+def test_a_bad_request_is_exit_2_with_one_line_and_no_file(campaign_file, tmp_path, args, says):
+    base = ["tune", str(campaign_file), "--budget", str(BUDGET), "--out", str(tmp_path / "out")]
+    code, out, err = run_cli(*base, *args)
+    assert code == 2
+    one_line_error(err, f"smpid-mujoco: error: {says}")
+    assert not os.path.exists(tmp_path / "out" / "tuned.toml")
+
+
+def test_a_directory_of_another_tuning_is_refused(campaign_file, tuned):
+    code, _, err = run_cli("tune", str(campaign_file), "--fields", "controller.pitch.lam=1:30", "--budget",
+                           str(BUDGET), "--out", str(tuned.out), "--seed", "3")  # fmt: skip
+    assert code == 2 and "holds another tuning" in err
