@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 LOCK   ?= constraints.txt
 PIN    := $(if $(LOCK),-c $(LOCK))
 
-.PHONY: demo test paper conditions study fit-coverage estimators lint mutants lock clean
+.PHONY: demo test paper conditions study fair-study fit-coverage estimators lint mutants lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -49,6 +49,11 @@ study: $(VENV)/.installed-study
 	for c in robustness published_models; do cp results/$$c/summary.md results/study/$$c.md; \
 		cp results/$$c/summary.png results/study/$$c.png; done
 	$(BIN)/python scripts/study_facts.py --results results --out results/study/facts.md
+
+# The robustness study with every controller tuned by smpid-mujoco tune, the same budget each, judged on
+# held-out draws: results/study/fair.md
+fair-study: $(VENV)/.installed-test
+	$(BIN)/python scripts/fair_study.py --out results/study/fair.md
 
 # How often fit's 95 % intervals hold a known truth, both plants, ten noise seeds: results/fit_coverage.md
 fit-coverage: $(VENV)/.installed-test

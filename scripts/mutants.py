@@ -861,6 +861,55 @@ MUTANTS = [
         "tune: the held-out success measured on the training draws",
         "test_tune",
     ),
+    (
+        M + "kernels/conditions.py",
+        "        return u - dead_zone if u > 0.0 else u + dead_zone",
+        "        return u + dead_zone if u > 0.0 else u - dead_zone",
+        "the motors' dead zone adds its width",
+        "test_kernels",
+    ),
+    (
+        M + "control/conditions.py",
+        "        steps = (2.0 * tail_limit / 2**bits, 2.0 * main_limit / 2**bits) if bits else (0.0, 0.0)",
+        "        steps = (tail_limit / 2**bits, 2.0 * main_limit / 2**bits) if bits else (0.0, 0.0)",
+        "the tail's DAC levels half as far apart",
+        "test_batch",
+    ),
+    (
+        M + "kernels/bounds.py",
+        "        return high, min(rate, 0.0)",
+        "        return high, rate",
+        "pitch stop: the rate into the upper stop kept",
+        "test_kernels",
+    ),
+    (
+        M + "plants/model_plant.py",
+        "            if not low <= x[ip] <= high:  # the beam at a stop (kernels.bounds.stop)",
+        "            if False:  # the beam at a stop (kernels.bounds.stop)",
+        "an identified model's analytic form without its pitch stops",
+        "test_analytic_plant",
+    ),
+    (
+        M + "kernels/reference.py",
+        "        speed = min(speed, max_rate)",
+        "        speed = max(speed, max_rate)",
+        "rate-limited reference: the limit a floor",
+        "test_reference",
+    ),
+    (
+        M + "kernels/reference.py",
+        "        speed = min(speed, math.sqrt(0.25 * a * a * h * h + 2.0 * a * abs(e)) - 0.5 * a * h)",
+        "        speed = min(speed, math.sqrt(2.0 * a * abs(e)))",
+        "rate-limited reference: the continuous braking curve (overshoots by a sample's braking)",
+        "test_reference",
+    ),
+    (
+        M + "engines/batch.py",
+        '    x0 = REF.index("x0")  # each axis\'s filter starts at its initial output',
+        "    x0 = -1  # each axis's filter starts at its initial output",
+        "MuJoCo lanes: the reference filters started from the table's last column",
+        "test_batch",
+    ),
 ]
 
 

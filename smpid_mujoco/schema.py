@@ -126,8 +126,19 @@ class PlantConfig:
         "RK4", doc="MuJoCo's integrator (the analytic, rigid and second-order plants always use RK4)"
     )
     friction_velocity: float = setting(1e-3, "rad/s", "velocity scale of the smooth friction", ge=1e-9, le=10.0)
+    dac_bits: int = setting(
+        0, "bits", "the DAC that drives the motors: each voltage the nearest of 2^bits levels across +-its limit "
+        "(steps of 2 u_max / 2^bits); 0 = ideal", ge=0, le=32,
+    )  # fmt: skip
+    motor_dead_zone: float = setting(
+        0.0, "V", "the motors' dead zone: no torque for |u| below it, u - dead_zone sign(u) above; 0 = none",
+        ge=0.0, le=10.0,
+    )  # fmt: skip
 
     def check(self, where: str) -> None:
+        for name in ("dac_bits", "motor_dead_zone"):
+            if getattr(self, name) and self.actuation != "rotor":
+                raise InputError(f"{where}.{name}", "acts on the motors' voltages: needs plant.actuation = rotor")
         if self.kind == "second-order" and self.actuation != "torque":
             raise InputError(
                 f"{where}.actuation", "the second-order plant takes accelerations directly; allowed: torque"
@@ -268,8 +279,18 @@ class AxisReferenceConfig:
     offset: float = setting(0.0, "rad", "centre of sine, square, triangle", ge=-ANGLE, le=ANGLE)
     file: str = setting("", doc="waveform csv: a CSV t,yaw,pitch [s, rad, rad], held between rows", max_length=4096)
     prefilter: float = setting(0.0, "rad/s", "bandwidth w of the C^2 prefilter; 0 = off", ge=0.0, le=1e4)
+    max_rate: float = setting(
+        0.0, "rad/s", "the reference's rate limit (a time-optimal move toward the waveform); 0 = none", ge=0.0, le=1e4
+    )
+    max_accel: float = setting(
+        0.0, "rad/s^2", "the reference's acceleration limit (with max_rate: a feasible move); 0 = none", ge=0.0,
+        le=1e6,
+    )  # fmt: skip
 
     def check(self, where: str) -> None:
+        if self.prefilter and (self.max_rate or self.max_accel):
+            name = "max_rate" if self.max_rate else "max_accel"
+            raise InputError(f"{where}.{name}", "shapes the reference as the prefilter does: set one of them (0 off)")
         if self.waveform != "setpoints" and self.steps:
             raise InputError(f"{where}.steps", f"go with waveform = setpoints, not {self.waveform}")
         if self.waveform == "csv" and not self.file:
@@ -473,6 +494,14 @@ class Scenario:
             _check_split_lags(p, "params")
         self._check_controller_model()  # after the plant's own rules: what the plant cannot be is said first
         self._check_estimators()
+
+    @property
+    def conditioned(self) -> bool:
+        """Whether any real-machine condition is on (sensors, delay, disturbances, the motors' DAC or dead
+        zone): otherwise the loop builds none of them (the ideal loop, bit-identical)."""
+        p = self.plant
+        return bool(self.sensors.measuring or self.sensors.delay or self.disturbance.active or p.dac_bits
+                    or p.motor_dead_zone)  # fmt: skip
 
     def _check_estimators(self) -> None:
         for axis in ("yaw", "pitch"):

@@ -161,3 +161,33 @@ def test_torque_mode_applies_the_commanded_moments_at_once():
     assert pitch_rate == pytest.approx(m1 / P.I1 * H, rel=1e-3)
     assert yaw_rate == pytest.approx((m2 - mr0) / P.I2 * H, rel=1e-3)
     assert plant.derivatives(plant.state, 0.0, 0.0)[4:6] == (0.0, 0.0)  # rotors held
+
+
+def test_every_form_stops_the_beam_at_its_pitch_range():
+    """The beam driven up against its mechanical stop (a pitch set-point beyond it): the analytic and rigid
+    forms hold it exactly at params.pitch_range's high end with no rate into it (kernels.bounds.stop, an
+    inelastic impact), as the MuJoCo form holds it by its pitch joint's limit (a soft constraint: within
+    0.07 rad, and settling on it); an identified model's analytic form at its own range, as its MuJoCo
+    form."""
+    from smpid_mujoco.engines.loop import simulate
+    from smpid_mujoco.scenarios import load
+
+    up = {"run": {"duration": 1.5}, "reference": {"pitch": {"setpoint": 1.3}}}
+    for kind in ("analytic", "rigid", "mujoco"):
+        tr = simulate(load("paper", [up, {"plant": {"kind": kind}}]))
+        high = 1.0  # TRMSParams.pitch_range
+        reached = tr["pitch"] >= high - 1e-3
+        assert reached.any(), kind
+        if kind == "mujoco":
+            assert tr["pitch"].max() < high + 0.07
+        else:
+            assert tr["pitch"].max() == high and np.all(tr["pitch_rate"][tr["pitch"] == high] <= 0.0)
+    up = {"run": {"duration": 4.0}, "reference": {"pitch": {"setpoint": 2.5}}}
+    peaks = {}
+    for kind in ("analytic", "mujoco"):
+        s = load("trms-rotor-models", [up, {"plant": {"kind": kind, "model": "tastemirov2017"}}])
+        tr = simulate(s)
+        rest = s.params.rest_pitch  # the run's pitch is from rest; the stops are above horizontal
+        peaks[kind] = tr["pitch"].max() + rest
+    assert peaks["analytic"] == pytest.approx(1.2, abs=1e-12)
+    assert abs(peaks["mujoco"] - 1.2) < 0.01

@@ -28,6 +28,7 @@ OPTIONS = {
     "no-coulomb-friction+substeps": {"plant": {"friction": "none"}, "run": {"physics_step": 0.0005}},
     "smooth-friction": {"plant": {"friction": "smooth"}},
     "diverging-at-rate-0.3": {"run": {"max_abs_rate": 0.3}},
+    "pitch-stops": {"params": {"pitch_range": [-1.0, 0.55]}, "reference": {"pitch": {"setpoint": 0.8}}},
     # an unstable leak (dt gamma_d sigma = 1e4): kd runs off to infinity; in rotor actuation the saturated
     # motors keep the beam in bounds, and the run fails when the law's output stops being a number
     "diverging-gains": {
@@ -108,6 +109,8 @@ def test_every_lane_equals_the_serial_run_of_its_scenario(actuation, name, kerne
             np.testing.assert_array_equal(values, expected, err_msg=column)
     if "diverging" in name:
         assert any(lane.diverged for lane in batch)
+    if name == "pitch-stops":  # the beam held at its stop in every lane
+        assert all(lane["pitch"].max() == 0.55 for lane in batch)
     if name == "diverging-gains" and actuation == "rotor":
         assert any("output is not finite" in lane.diverged["reason"] for lane in batch if lane.diverged)
 
@@ -140,6 +143,12 @@ CONDITION_OPTIONS = {
         },
     },  # fmt: skip
     "levant+noise": {"sensors": {"noise_pitch": 1e-3, "rate": "levant", "levant_L": 50.0, "seed": 9}},
+    "rate-limited-square+steps": {
+        "reference": {
+            "yaw": {"waveform": "square", "amplitude": 0.2, "period": 2.0, "max_rate": 0.5, "max_accel": 2.0},
+            "pitch": {"steps": [[0.5, 0.3]], "max_accel": 1.0},
+        }
+    },
     "kalman+encoders+delay": {
         "sensors": {"encoder_counts_yaw": 4096, "noise_pitch": 1e-3, "rate": "kalman", "delay": 1, "seed": 4}
     },
@@ -258,6 +267,40 @@ def test_lanes_whose_controller_believes_another_plant_equal_their_serial_runs(k
     assert all(np.ptp(lane["u_main"]) > 0.1 for lane in batch)  # the motors work
 
 
+@pytest.mark.parametrize("kernel", ["python", "numba"])
+@pytest.mark.parametrize("plant", ["analytic", "mujoco"])
+def test_lanes_take_the_motors_dac_and_dead_zone(plant, kernel):
+    """plant.dac_bits and plant.motor_dead_zone (conditions.MotorInputs) on the three models' analytic lanes
+    and the standard model's MuJoCo lanes, closed loop: each lane its serial run; the applied voltages
+    are DAC levels, and none lies inside the dead zone but 0."""
+    if kernel == "numba":
+        pytest.importorskip("numba")
+    from smpid_mujoco.engines.batch import mujoco_batchable, run_mujoco_batch
+
+    models = ("standard", "rotondo2013", "tastemirov2017") if plant == "analytic" else ("standard",) * 3
+    scenarios = [
+        load(
+            "trms-rotor-models",
+            [{"plant": {"kind": plant, "model": m, "dac_bits": bits, "motor_dead_zone": dz}, "run": {"duration": 2.0}}],
+        )  # fmt: skip
+        for m, bits, dz in zip(models, (8, 12, 0), (0.0, 0.05, 0.2))
+    ]
+    run = run_batch if plant == "analytic" else run_mujoco_batch
+    assert all((batchable if plant == "analytic" else mujoco_batchable)(s) for s in scenarios)
+    batch = run(scenarios, kernel=kernel)
+    assert_each_lane_is_its_serial_run(batch, scenarios)
+    from smpid_mujoco.trms import MODELS
+
+    limits = MODELS[models[0]].voltage_limits(scenarios[0].params)
+    levels = batch[0]["u_tail"] / (2 * limits[0] / 2**8)
+    np.testing.assert_array_equal(levels, np.round(levels))  # 8 bits: whole levels only
+    serial = simulate(scenarios[2])  # the dead zone: 0 within 0.2 V, the command less 0.2 V sign(u) beyond
+    cmd = serial["u_main_cmd"]
+    expected = np.where(np.abs(cmd) <= 0.2, 0.0, cmd - 0.2 * np.sign(cmd))
+    np.testing.assert_allclose(serial["u_main"], expected, rtol=0, atol=1e-15)
+    assert np.ptp(batch[2]["u_main"]) > 0.1 and np.any(np.abs(cmd) <= 0.2)
+
+
 def test_a_csv_reference_is_a_lane(tmp_path):
     path = tmp_path / "reference.csv"
     path.write_text("t,yaw,pitch\n0,0.1,0.0\n0.7,0.3,-0.1\n1.9,-0.2,0.05\n")
@@ -304,6 +347,7 @@ MUJOCO_OPTIONS = {
         "run": {"physics_step": 0.0005},
     },
     "diverging-at-rate-0.3": {"run": {"max_abs_rate": 0.3}},
+    "pitch-stops": {"params": {"pitch_range": [-1.0, 0.55]}, "reference": {"pitch": {"setpoint": 0.8}}},
     "diverging-gains": OPTIONS["diverging-gains"],
     "smooth-friction": {"plant": {"friction": "smooth", "friction_velocity": 0.01}},
     "lab-sensors+delay": CONDITION_OPTIONS["lab-sensors+delay"],
@@ -324,6 +368,8 @@ def test_every_mujoco_lane_equals_the_serial_run_of_its_scenario(name, actuation
     assert_each_lane_is_its_serial_run(batch, scenarios)
     if "diverging" in name:
         assert any(lane.diverged for lane in batch)
+    if name == "pitch-stops":  # the beam at its joint's limit in every lane (a soft constraint)
+        assert all(0.54 < lane["pitch"].max() < 0.55 + 0.07 for lane in batch)
     if name == "diverging-gains" and actuation == "rotor":
         assert any("output is not finite" in lane.diverged["reason"] for lane in batch if lane.diverged)
     assert not mujoco_batchable(

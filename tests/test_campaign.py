@@ -562,3 +562,20 @@ def test_the_default_engine_is_the_batch_engine_where_the_runs_are_lanes(tmp_pat
     text = path.read_text().replace("[vary]\n", '[vary]\nplant.kind = {choice = ["analytic", "rigid"]}\n')
     (tmp_path / "noisy.toml").write_text(text)
     assert default_engine(load_campaign(tmp_path / "noisy.toml")) == "local"
+
+
+def test_the_fair_study_runs_reduced(tmp_path):
+    """scripts/fair_study.py (make fair-study) reduced: three controllers tuned with the same small budget
+    on 4 training cases, judged on 6 fresh ones; each row's rates are fractions of 6 runs."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from fair_study import study
+
+    text = (ROOT / "campaigns" / "robustness.toml").read_text().replace("[set]\n", "[set]\nrun.duration = 5.0\n")
+    (tmp_path / "robustness.toml").write_text(text.replace("settle_by = 15.0", "settle_by = 4.0"))
+    lines = study(tmp_path / "robustness.toml", 2 * 12 * 4, 4, 6, tmp_path / "work")
+    rows = [line for line in lines if line.startswith("| ") and not line.startswith("| controller")]
+    assert [r.split(" | ")[0] for r in rows] == ["| smpid", "| fixed-gains", "| pid"]
+    for r in rows:
+        for cell in r.split(" | ")[3:5]:
+            percent = float(cell.split(" %")[0])
+            assert any(abs(percent - 100 * k / 6) < 0.06 for k in range(7)), r

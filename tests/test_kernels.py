@@ -8,6 +8,7 @@ compiled lanes compute what the serial controller does, by construction and by t
 """
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -155,9 +156,10 @@ def test_the_references_compiled_are_the_plain_ones_bit_for_bit():
         t = float(t)
         for code in (1, 2, 3):
             assert waveform(code, 0.1, 0.3, 2.0, math.pi, t) == k.waveform(code, 0.1, 0.3, 2.0, math.pi, t)
-        for code, w in ((0, 0.0), (0, 3.0), (2, 3.0)):
+        for code, w, limits in ((0, 0.0, (0.0, 0.0)), (0, 3.0, (0.0, 0.0)), (2, 3.0, (0.0, 0.0)),
+                                (2, 0.0, (0.5, 2.0)), (0, 0.0, (0.0, 1.0)), (1, 0.0, (0.3, 0.0))):  # fmt: skip
             state = tuple(float(v) for v in rng.normal(0, 0.2, 3))
-            args = (code, 0.1, 0.3, 2.0, math.pi, w, 0.99, 0.01, 5e-5, times, values, t, *state)
+            args = (code, 0.1, 0.3, 2.0, math.pi, w, 0.99, 0.01, 5e-5, *limits, 1e-3, times, values, t, *state)
             assert sample(*args) == k.sample(*args)
     assert k.held(times, values, 1.0) == -0.3 and k.held(times, values, 0.999) == 0.2  # from its time on
 
@@ -222,6 +224,33 @@ def test_the_actuation_mujoco_inputs_and_episode_kernels_compiled_are_the_plain_
     assert episode.reward(1.0, 1.0, 1.0, math.inf, 0.0, 0.0, 0.0) == -1e6  # still a number
 
 
+def test_the_pitch_stop_is_an_inelastic_impact():
+    from smpid_mujoco.kernels.bounds import stop
+
+    assert stop(1.2, 3.0, -1.0, 1.0) == (1.0, 0.0) and stop(1.2, -0.5, -1.0, 1.0) == (1.0, -0.5)  # away: kept
+    assert stop(-1.5, -2.0, -1.0, 1.0) == (-1.0, 0.0) and stop(0.3, 7.0, -1.0, 1.0) == (0.3, 7.0)
+    compiled = jit(stop)
+    for q, v in np.random.default_rng(18).normal(0, 1.5, (200, 2)):
+        assert compiled(float(q), float(v), -1.0, 1.0) == stop(float(q), float(v), -1.0, 1.0)
+
+
+def test_the_motor_stage_is_a_dac_then_a_dead_zone():
+    """kernels.conditions.motor_input: the nearest DAC level (half-way ties to even), clipped to the limit,
+    then the unit-slope dead zone; compiled, the same."""
+    from smpid_mujoco.kernels import conditions as k
+
+    q = 2.0 * 2.5 / 2**4  # four bits over +-2.5 V: 0.3125 V a level
+    assert k.motor_input(0.2, q, 2.5, 0.0) == q and k.motor_input(0.1, q, 2.5, 0.0) == 0.0
+    assert k.motor_input(0.5 * q, q, 2.5, 0.0) == 0.0 and k.motor_input(1.5 * q, q, 2.5, 0.0) == 2 * q  # to even
+    assert k.motor_input(3.0, q, 2.5, 0.0) == 2.5 and k.motor_input(-9.0, q, 2.5, 0.0) == -2.5
+    assert k.motor_input(0.3, 0.0, 2.5, 0.4) == 0.0 and k.motor_input(-1.0, 0.0, 2.5, 0.4) == pytest.approx(-0.6)
+    assert k.motor_input(0.7, 0.0, 2.5, 0.0) == 0.7  # neither: the command itself
+    compiled = jit(k.motor_input)
+    for u in np.random.default_rng(17).normal(0, 2, 300):
+        for args in ((q, 2.5, 0.0), (0.0, 2.5, 0.3), (q, 2.0, 0.2)):
+            assert compiled(float(u), *args) == k.motor_input(float(u), *args)
+
+
 def test_the_bound_check_compiled_is_the_plain_one_and_refuses_nan():
     from smpid_mujoco.kernels.bounds import within
 
@@ -271,8 +300,38 @@ def test_the_control_step_compiled_is_the_plain_one_bit_for_bit():
             sensors, (1e-3, -2e-3), (0.0, 0.0, 0.0), (0.1, 0.2, 0.3), code * (n % 5 == 0), np.array(K),
             (0.02, 0.06, 1.0, 1.0, 0.0), (0.0,) * 6, R, (0.1, 0.2, 0.0, 0.0), 1e-3, delay, line, 0, disturbance,
             0.6, (0.3, -0.1), tuple(float(v) for v in rng.normal(0, 0.3, 4)),
+            (0.01 * (n % 2), 0.02 * (n % 2), 2.5, 2.0, 0.1 * (n % 3 == 1)),  # the DAC, the dead zone
         )  # fmt: skip
         a = step.control(*args)
         b = control(*args[:19], line_copy, *args[20:])
         assert a == b, n
         assert np.array_equal(line, line_copy)
+
+
+def test_the_compiled_lanes_cache_is_named_by_the_kernels_text(tmp_path):
+    """numba keys a cached function by its own file only: a lane loop with a kernel of another file
+    compiled in would outlive an edit of that kernel. The cache folder is named by the kernels' text, so
+    the same sources share one and an edited kernel gets another (a fresh compilation)."""
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import smpid_mujoco
+
+    source = Path(smpid_mujoco.__file__).parent
+
+    def folder(package_parent: Path) -> str:
+        env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+        env.update(PYTHONPATH=str(package_parent), XDG_CACHE_HOME=str(tmp_path / "cache"))
+        code = "import os, smpid_mujoco.kernels; print(os.environ['NUMBA_CACHE_DIR'])"
+        return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, cwd=tmp_path,
+                              check=True).stdout.strip()  # fmt: skip
+
+    for name in ("same", "edited"):
+        shutil.copytree(source, tmp_path / name / "smpid_mujoco", ignore=shutil.ignore_patterns("__pycache__"))
+    kernel = tmp_path / "edited" / "smpid_mujoco" / "kernels" / "reference.py"
+    kernel.write_text(kernel.read_text() + "\n# an edit\n")
+    same, edited = folder(tmp_path / "same"), folder(tmp_path / "edited")
+    assert same.startswith(str(tmp_path / "cache")) and Path(same).is_dir()
+    assert edited != same and folder(tmp_path / "same") == same

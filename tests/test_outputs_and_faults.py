@@ -249,7 +249,7 @@ def test_strict_json_when_a_metric_overflows(in_tmp):
 def test_compare_reports_a_diverged_plant_and_exits_3(in_tmp):
     code, out, err = run_cli("compare", "--scenario", "paper-rotor", "--plants", "analytic,rigid", "--profiles", "none")
     assert code == 3
-    assert "closed-loop:paper-rotor, plant analytic: run diverged at t = 2.33 s" in err and "Traceback" not in err
+    assert "closed-loop:paper-rotor, plant analytic: run diverged at t = 2.331 s" in err and "Traceback" not in err
     assert "closed-loop:paper-rotor" in out
 
 

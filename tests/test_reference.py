@@ -25,3 +25,28 @@ def test_steps_switch_the_raw_setpoint_at_their_times():
     ref = AxisReference(AxisReferenceConfig(setpoint=0.1, steps=((1.0, 0.2), (2.5, -0.3))), 0.0, 1e-3)
     assert [ref.setpoint(t) for t in (0.0, 0.999, 1.0, 2.0, 2.5, 9.0)] == [0.1, 0.1, 0.2, 0.2, -0.3, -0.3]
     assert ref(1.5) == (0.2, 0.0, 0.0)  # no prefilter: no derivatives
+
+
+def test_a_rate_and_acceleration_limited_square_wave_is_the_time_optimal_trapezoid():
+    """reference.*.max_rate, max_accel: each transition of a +-0.2 rad square wave is the time-optimal
+    move — rate within max_rate, acceleration within max_accel, no overshoot, and it arrives in the
+    closed-form time of a trapezoidal profile, D/v + v/a (D = 0.4 rad, v = 0.5 rad/s, a = 2 rad/s^2:
+    1.05 s), to a few samples; it then holds the target exactly."""
+    import numpy as np
+
+    from smpid_mujoco.control.reference import AxisReference
+    from smpid_mujoco.schema import AxisReferenceConfig
+
+    h = 1e-3
+    cfg = AxisReferenceConfig(waveform="square", amplitude=0.2, period=6.0, max_rate=0.5, max_accel=2.0)
+    ref = AxisReference(cfg, 0.2, h)  # starts on the first half-period's value
+    out = np.array([ref(k * h) for k in range(6000)])
+    r, v, a = out.T
+    assert np.max(np.abs(v)) <= 0.5 + 1e-12 and np.max(np.abs(a)) <= 2.0 + 1e-9
+    down = np.arange(6000) * h >= 3.0  # the wave falls to -0.2 at t = 3 s
+    assert np.all(r[down] >= -0.2 - 1e-15) and np.all(r[down] <= 0.2 + 1e-15)  # never past the target
+    arrived = np.argmax(r[down] == -0.2) * h
+    assert arrived == pytest.approx(0.4 / 0.5 + 0.5 / 2.0, abs=5 * h)
+    assert np.all(r[down][int(arrived / h) :] == -0.2)
+    # the derivative it reports is the motion it makes
+    np.testing.assert_allclose(np.diff(r), v[:-1] * h, rtol=0, atol=1e-15)

@@ -280,6 +280,20 @@ class Sensors:
         return tuple(kernel.disturbance_estimate(self.row, s) for s in self.states)
 
 
+class MotorInputs:
+    """The stage between the controller's voltages and the motors (``plant.dac_bits``,
+    ``plant.motor_dead_zone``): each voltage through the DAC (the nearest of 2^bits levels across +-the
+    motor's limit) and the motor's dead zone (kernels.conditions.motor_input). Hardware: it acts on given
+    inputs too."""
+
+    def __init__(self, bits: int, dead_zone: float, tail_limit: float, main_limit: float):
+        steps = (2.0 * tail_limit / 2**bits, 2.0 * main_limit / 2**bits) if bits else (0.0, 0.0)
+        self.row = (*steps, tail_limit, main_limit, dead_zone)  # kernels.conditions.motor_inputs's M
+
+    def __call__(self, u_tail: float, u_main: float) -> tuple[float, float]:
+        return kernel.motor_inputs(self.row, u_tail, u_main)
+
+
 class Delay:
     """The command of step k applied from step k + d: a delay line primed with d zero commands."""
 

@@ -50,6 +50,7 @@ class AxisReference:
     """Generates (xd1, xd1', xd1'') at successive samples t_n = n*dt."""
 
     __slots__ = (
+        "_h",
         "_config",
         "_times",
         "_values",
@@ -67,6 +68,7 @@ class AxisReference:
 
     def __init__(self, config: AxisReferenceConfig, initial_angle: float, dt: float, axis: str = "yaw"):
         self._config = config
+        self._h = dt
         if config.waveform == "csv":
             self._times, self._values = _csv_column(config.file, axis, f"reference.{axis}")
             self._times = self._times[1:]  # bisect over the change times: value i holds from row i on
@@ -82,7 +84,8 @@ class AxisReference:
         self._a, self._b, self._c = decay, decay * wh, decay * wh * wh / 2.0
         self._x1 = self._x2 = self._x3 = initial_angle
         # the common case, a set-point held from t = 0 without prefilter, costs one test per sample
-        constant = config.waveform == "setpoints" and not self._times and w == 0.0
+        limited = config.max_rate or config.max_accel
+        constant = config.waveform == "setpoints" and not self._times and w == 0.0 and not limited
         self._constant = (config.setpoint, 0.0, 0.0) if constant else None
 
     @property
@@ -93,10 +96,12 @@ class AxisReference:
     @property
     def kernel_row(self) -> tuple[float, ...]:
         """kernels.reference.sample's constants and the prefilter's state now, in batch_kernel.REF order:
-        (waveform code, or -1 for a constant reference, offset, amplitude, period, omega, w, a, b, c, x3)."""
+        (waveform code, or -1 for a constant reference, offset, amplitude, period, omega, w, a, b, c, x3, the rate
+        and acceleration limits, the sample time)."""
         c = self._config
         code = -1.0 if self._constant is not None else float(self._code)
-        return (code, c.offset, c.amplitude, c.period, self._omega, self._w, self._a, self._b, self._c, self._x3)
+        return (code, c.offset, c.amplitude, c.period, self._omega, self._w, self._a, self._b, self._c, self._x3,
+                c.max_rate, c.max_accel, self._h)  # fmt: skip
 
     @property
     def prefilter(self) -> tuple[float, float, float]:
@@ -123,6 +128,12 @@ class AxisReference:
         """Reference at sample time t; then propagates the prefilter to t + dt."""
         if self._constant is not None:
             return self._constant
+        c = self._config
+        if c.max_rate or c.max_accel:  # the rate- and acceleration-limited move (kernels.reference.limited)
+            *out, self._x1, self._x2 = kernel.limited(
+                c.max_rate, c.max_accel, self._h, self.raw(t)[0], self._x1, self._x2
+            )
+            return tuple(out)
         w = self._w
         if w == 0.0:
             return self.raw(t)

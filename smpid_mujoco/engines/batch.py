@@ -55,6 +55,7 @@ from .batch_kernel import (
     COND,
     INDICES,
     LANE,
+    MOTORS,
     REF,
     lanes,
     mujoco_controls,
@@ -119,7 +120,7 @@ def _conditions(scenarios: list[Scenario], plants) -> tuple:
 
     n = len(scenarios)
     n_steps = scenarios[0].run.n_steps
-    conditioned = any(s.sensors.measuring or s.sensors.delay or s.disturbance.active for s in scenarios)
+    conditioned = any(s.conditioned for s in scenarios)
     cond = np.zeros((n, len(COND)))
     if not conditioned:
         return cond, np.zeros((n, 2, 1)), np.zeros((n, 2, 1)), np.zeros((n, 2)), False
@@ -128,15 +129,17 @@ def _conditions(scenarios: list[Scenario], plants) -> tuple:
     line = np.zeros((n, 2 * max(max(s.sensors.delay for s in scenarios), 1)))
     for i, (s, plant) in enumerate(zip(scenarios, plants)):
         yaw0, pitch0, _, _ = plant.observe()
-        sensors, delay, disturbance = serial_conditions(s, yaw0, pitch0, True)
-        cond[i] = condition_row(s, sensors, disturbance, noise[i], dist[i])
+        sensors, _, disturbance, motors = serial_conditions(s, yaw0, pitch0, True)
+        cond[i] = condition_row(s, sensors, disturbance, noise[i], dist[i], motors)
     return cond, noise, dist, line, True
 
 
-def condition_row(s: Scenario, sensors, disturbance, noise: np.ndarray, dist: np.ndarray) -> list[float]:
-    """One lane's row of batch_kernel.COND from its own conditions objects (conditions.Sensors, .Disturbance;
-    None where off), their noise streams written into noise (2, samples) and dist (2, steps)."""
+def condition_row(s: Scenario, sensors, disturbance, noise: np.ndarray, dist: np.ndarray, motors=None) -> list[float]:
+    """One lane's row of batch_kernel.COND from its own conditions objects (conditions.Sensors, .Disturbance,
+    .MotorInputs; None where off), their noise streams written into noise (2, samples) and dist (2, steps)."""
     row = {"delay": float(s.sensors.delay)}
+    if motors is not None:
+        row.update(zip(MOTORS, motors.row))
     if sensors is not None:
         row.update(zip(SENSORS, sensors.row))
         for j, stream in enumerate(sensors.noise):
@@ -260,7 +263,7 @@ def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max
     cond, noise, dist, line, conditioned = _conditions(scenarios, plants)
     run(n_steps, dt, h, k, rotor, friction_code, vs, P, law, x0, ref, bounds, rec, last, rows, status, at,
         act, act_state, cond, noise, dist, line, conditioned, ref_table, times, values, held_n, referenced,
-        model, Km, xm0, belief, Kb, mact)  # fmt: skip
+        model, Km, xm0, belief, Kb, mact, np.array([plant.pitch_stops for plant in plants]))  # fmt: skip
     return _lane_trajectories(scenarios, dt, rec, last, rows, status, at)
 
 
@@ -413,7 +416,8 @@ def run_mujoco_batch(
     head, rate_state = np.zeros(n, dtype=np.int64), np.zeros((n, 2, 3))
     E, act_state = _actuation_tables(policies)
     # the states the kernel carries: both motors' models, the cross-reaction model's (tau1, lag), the prefilters'
-    xs = np.column_stack([act_state] + [ref_table[0, :, -1]] * 3 + [ref_table[1, :, -1]] * 3)  # fmt: skip
+    x0 = REF.index("x0")  # each axis's filter starts at its initial output
+    xs = np.column_stack([act_state] + [ref_table[0, :, x0]] * 3 + [ref_table[1, :, x0]] * 3)  # fmt: skip
     law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
     ix = np.array([getattr(layout, name) for name in INDICES], dtype=np.int64)
     rec = np.empty((n, 8, n_steps))

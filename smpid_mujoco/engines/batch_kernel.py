@@ -17,11 +17,14 @@ import math
 # the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
 # the serial controller's, compiled below
 from ..kernels import jit
+from ..kernels.bounds import stop as _stop
 from ..kernels.bounds import within as _within
 from ..kernels.conditions import SENSORS
 from ..kernels.conditions import axis_moment as _axis_moment
+from ..kernels.conditions import motor_inputs as _motor_inputs
 from ..kernels.identified import index as _index
 from ..kernels.identified import rk4 as _model_rk4
+from ..kernels.identified import stopped as _stopped
 from ..kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
 from ..kernels.mujoco_inputs import inputs as _inputs
 from ..kernels.reference import sample as _sample
@@ -35,19 +38,26 @@ except ImportError:  # the same functions run as plain Python
     njit = None
 
 # a lane's reference on one axis (AxisReference.kernel_row): kernels.reference.sample's constants (code -1: a
-# set-point held from t = 0, read from the refs table) and the prefilter's initial output; its held values
-# (set-points, csv) in the times/values tables
-REF = ("code", "offset", "amplitude", "period", "omega", "w", "a", "b", "c", "x0")
+# set-point held from t = 0, read from the refs table), the prefilter's initial output, the rate and
+# acceleration limits and the sample time; its held values (set-points, csv) in the times/values tables
+REF = ("code", "offset", "amplitude", "period", "omega", "w", "a", "b", "c", "x0", "max_rate", "max_accel", "h")
 
 
 # a lane's real-machine conditions (batch._conditions makes the table from the lane's own objects): encoder
 # resolutions (0: none) and zeros, noise on (its samples: the noise table), the rate estimator (code,
 # constants: kernels/conditions.py), the delay in samples, each disturbance's step, time, sine amplitude and
 # angular frequency (its noise: the dist table), and whether any disturbance is on
+# the motors' DAC and dead zone (conditions.MotorInputs.row: kernels.conditions.motor_inputs's M)
+MOTORS = ("dac_step_tail", "dac_step_main", "limit_tail", "limit_main", "dead_zone")
 COND = SENSORS + (
     "delay", "dy_step", "dy_time", "dy_amp", "dy_omega", "dp_step", "dp_time", "dp_amp", "dp_omega", "disturbed",
-)  # fmt: skip
-DELAY, DISTURBED = COND.index("delay"), COND.index("disturbed")  # numba reads these as constants
+) + MOTORS  # fmt: skip
+DELAY, DISTURBED, MOTOR = COND.index("delay"), COND.index("disturbed"), COND.index(MOTORS[0])  # numba: constants
+
+
+def _motors(k):
+    """A lane's motor stage (MOTORS, the last columns of COND) as a tuple."""
+    return (k[MOTOR], k[MOTOR + 1], k[MOTOR + 2], k[MOTOR + 3], k[MOTOR + 4])
 
 
 def _sensors(k):
@@ -82,12 +92,13 @@ def _row(a):
 def _reference(R, times, values, n, t, x1, x2, x3):
     """A lane's reference on one axis at time t (kernels.reference.sample with its row R of REF and its
     first n held times): (xd1, xd1', xd1'', x1, x2, x3)."""
-    return _sample(int(R[0]), R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8], times[:n], values[: n + 1], t, x1, x2, x3)
+    return _sample(int(R[0]), R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8], R[10], R[11], R[12], times[:n],
+                   values[: n + 1], t, x1, x2, x3)  # fmt: skip
 
 
 def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, bounds, rec, last, rows, status, at,
            act, act_state, cond, noise, dist, line, conditioned, ref_table, times, values, held_n,
-           referenced, model, Km, xm0, belief, Kb, mact):  # fmt: skip
+           referenced, model, Km, xm0, belief, Kb, mact, stops):  # fmt: skip
     """Every lane's loop. P: (lane, 21) parameters in batch._PARAMS order; law: (axis, lane, LAW);
     x0: (lane, 7) the state [psi, psi', phi, phi', tau1, tau2, MR]; refs: (axis, lane, 3); bounds: (lane, 2)
     = max angle, rate; act: (lane, kernels.actuation.ROW) each lane's actuation row and act_state (lane, 4)
@@ -104,7 +115,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
     analytic plant (plants.model_plant.ModelPlant) in place of the standard model's. belief (lane) the
     controller's model, for an identified one (actuation.ModelVoltages in place of the standard model's
     actuation) Kb (lane, n) its constants, xm0[:, 6:] its initial rotor estimate and mact[:, :5] its
-    inertia_yaw, inertia_pitch, gravity, cross-reaction and lag compensation."""
+    inertia_yaw, inertia_pitch, gravity, cross-reaction and lag compensation. stops (lane, 2): the beam's
+    mechanical pitch stops (kernels.bounds.stop after every substep, as the plants)."""
     n = P.shape[0]
     for i in range(n):
         p = P[i]
@@ -142,6 +154,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         delay_line = line[i, : 2 * delay]
         disturbance = _disturbance(k)
         disturbed = conditioned and k[DISTURBED] != 0.0
+        motors = _motors(k)
+        low, high = stops[i, 0], stops[i, 1]
         rows[i] = n_steps
         status[i] = 0
         kept = (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
@@ -168,7 +182,7 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
             gains = (y_law[0], y_law[1], y_law[2], p_law[0], p_law[1], p_law[2])  # the gains used in this row
             out = _control(cy, cp, y_law, p_law, (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp,
                            y_rs, p_rs, believed, Kbl, m_act, est, R, a_s, dt, delay, delay_line, head, disturbance,
-                           step * dt, dist_yp, (yaw, pitch, yaw_rate, pitch_rate))  # fmt: skip
+                           step * dt, dist_yp, (yaw, pitch, yaw_rate, pitch_rate), motors)  # fmt: skip
             finite, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch = out[:9]
             y_law, p_law, y_rs, p_rs, est, a_s, head = out[9:]
             if not finite:  # loop._loop's check: the controller's state left the numbers
@@ -182,6 +196,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
                 for _ in range(substeps):
                     xm, failed_now = _model_rk4(code, Kl, xm, ut, um, d_yaw, d_pitch, h)
                     failed = failed or failed_now
+                    if not low <= xm[ip_] <= high:  # the beam at a stop
+                        xm = _stopped(code, xm, low, high)
             else:
                 # ---- AnalyticPlant.step ----
                 if rotor:
@@ -196,6 +212,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
                     )
                     psi, dpsi, phi, dphi, tau1, tau2, mr = x
                     failed = failed or failed_now
+                    if not low <= psi <= high:  # the beam at a stop
+                        psi, dpsi = _stop(psi, dpsi, low, high)
             if failed:
                 rows[i] = step
                 status[i] = 2
@@ -248,6 +266,8 @@ def _mujoco_controls(
         c_i = cond[i]
         if replay:  # loop.Replay: the given inputs, zero-order held
             ut, um = u_in[i, 0, step], u_in[i, 1, step]
+            if conditioned:  # the DAC and the motors' dead zone act on given inputs too
+                ut, um = _motor_inputs(_motors(c_i), ut, um)
             d_yaw = d_pitch = 0.0
             if conditioned and c_i[DISTURBED] != 0.0:
                 t, d = step * dt, _disturbance(c_i)
@@ -283,7 +303,7 @@ def _mujoco_controls(
             cy, cp, y_law, p_law, (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp,
             (rs[0, 0], rs[0, 1], rs[0, 2]), (rs[1, 0], rs[1, 1], rs[1, 2]), 0, none, no_model, no_estimate,
             _row(ext[i]), (x[0], x[1], x[2], x[3]), dt, delay, line[i, : 2 * delay], head[i], disturbance, step * dt,
-            dist_yp, (yaw, pitch, yaw_rate, pitch_rate),
+            dist_yp, (yaw, pitch, yaw_rate, pitch_rate), _motors(c_i),
         )  # fmt: skip
         finite, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch = out[:9]
         y_law2, p_law2, y_rs, p_rs, _, a_s, hd = out[9:]
@@ -356,11 +376,13 @@ if COMPILED:
     _write_inputs = njit(cache=True)(_write_inputs)
     # kernels/standard.py's (their callees compiled with them); the RK4 step inlined: 15 % faster lanes
     _rk4, _torque_inputs = jit(_rk4, inline=True), jit(_torque_inputs)
-    _constants, _row, _record, _sensors, _disturbance = (
-        njit(cache=True)(f) for f in (_constants, _row, _record, _sensors, _disturbance)
+    _constants, _row, _record, _sensors, _disturbance, _motors = (
+        njit(cache=True)(f) for f in (_constants, _row, _record, _sensors, _disturbance, _motors)
     )
+    _motor_inputs = jit(_motor_inputs)
     _axis_moment, _within, _sample, _index = (jit(f) for f in (_axis_moment, _within, _sample, _index))
     _model_rk4 = jit(_model_rk4, inline=True)
+    _stop, _stopped = jit(_stop), jit(_stopped)
     _control = jit(_control, inline=True)  # kernels/step.py's control step and its callees, inlined
     _reference = njit(cache=True)(_reference)
     lanes = njit(cache=True)(_lanes)

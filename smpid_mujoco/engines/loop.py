@@ -139,16 +139,17 @@ def validate(scenario: Scenario, inputs: InputSequence | None = None) -> Scenari
 
 
 def make_conditions(scenario: Scenario, yaw0: float, pitch0: float, closed_loop: bool):
-    """(sensors, delay, disturbance) of smpid_mujoco.control.conditions, each None where the scenario has it off.
+    """(sensors, delay, disturbance, motors) of smpid_mujoco.control.conditions, each None where the
+    scenario has it off.
 
-    Open loop (a replay) the sensors still measure (what a machine would log) and the disturbances push;
-    the delay is the controller's and does not apply to given inputs.
+    Open loop (a replay) the sensors still measure (what a machine would log), the disturbances push and
+    the motors' DAC and dead zone act; the delay is the controller's and does not apply to given inputs.
     """
     s, run = scenario.sensors, scenario.run
     measuring = s.measuring
-    if not (measuring or s.delay or scenario.disturbance.active):
-        return None, None, None  # the ideal loop: nothing of conditions is built (bit-identical runs)
-    from ..control.conditions import Delay, Disturbance, Sensors
+    if not scenario.conditioned:
+        return None, None, None, None  # the ideal loop: nothing of conditions is built (bit-identical runs)
+    from ..control.conditions import Delay, Disturbance, MotorInputs, Sensors
 
     sensors = Sensors(s, yaw0, pitch0, run.control_period, run.n_steps + 1) if measuring else None
     delay = Delay(s.delay) if s.delay and closed_loop else None
@@ -157,7 +158,12 @@ def make_conditions(scenario: Scenario, yaw0: float, pitch0: float, closed_loop:
         if scenario.disturbance.active
         else None
     )
-    return sensors, delay, disturbance
+    pc, motors = scenario.plant, None
+    if pc.dac_bits or pc.motor_dead_zone:
+        from ..trms import MODELS
+
+        motors = MotorInputs(pc.dac_bits, pc.motor_dead_zone, *MODELS[pc.model].voltage_limits(scenario.params))
+    return sensors, delay, disturbance, motors
 
 
 def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
@@ -165,8 +171,8 @@ def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
 
     Returns the divergence record, or None.
     """
-    sensors, delay, disturbance = conditions
-    ideal = sensors is None and delay is None and disturbance is None
+    sensors, delay, disturbance, motors = conditions
+    ideal = sensors is None and delay is None and disturbance is None and motors is None
     closed = policy.mode == "closed-loop"  # a controller's outputs, checked finite (a replay has none)
     dt = run.control_period
     max_angle, max_rate = run.max_abs_angle, run.max_abs_rate
@@ -205,6 +211,8 @@ def _loop(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
                 sensors.advance(*((out[2], out[3]) if closed else (0.0, 0.0)))
             if delay is not None:
                 u_tail, u_main = delay(u_tail, u_main)
+            if motors is not None:  # the DAC and the motors' dead zone
+                u_tail, u_main = motors(u_tail, u_main)
             moments = (0.0, 0.0)
             if disturbance is not None:
                 moments = disturbance(n)
@@ -270,8 +278,8 @@ def simulate(
     ref_yaw = AxisReference(scenario.reference.yaw, yaw0, dt, "yaw")
     ref_pitch = AxisReference(scenario.reference.pitch, pitch0, dt, "pitch")
     policy = ClosedLoop(scenario, plant) if inputs is None else Replay(inputs)
-    sensors, delay, disturbance = make_conditions(scenario, yaw0, pitch0, inputs is None)
-    ideal = sensors is None and delay is None and disturbance is None
+    conditions = make_conditions(scenario, yaw0, pitch0, inputs is None)
+    ideal = all(c is None for c in conditions)
 
     packed = column_names(plant.internal_names, conditions=not ideal)
     chunk = recorder.chunk_steps if recorder is not None else None
@@ -284,9 +292,7 @@ def simulate(
 
         fused = fused_loop(plant, policy)
     run_rows = fused if fused is not None else _loop
-    diverged = (
-        run_rows(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, (sensors, delay, disturbance)) or diverged
-    )
+    diverged = run_rows(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions) or diverged
     arrays = rows.finish()  # the recorder has had every row
     meta = {
         "package": "smpid-mujoco",

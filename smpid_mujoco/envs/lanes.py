@@ -24,17 +24,17 @@ import numpy as np
 from gymnasium.vector.utils import batch_space
 
 from ..engines.batch import condition_row
-from ..engines.batch_kernel import COND, DELAY, DISTURBED, REF
+from ..engines.batch_kernel import COND, DELAY, DISTURBED, MOTOR, REF
 from ..errors import InputError
 from ..kernels import conditions, episode, identified, jit, reference, standard
-from ..kernels.bounds import within
+from ..kernels.bounds import stop, within
 from .trms import TRMSEnv
 
 AXES = ("yaw", "pitch")
 
 
 def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps, limits, x, n, n_steps, bounds,
-               cond, noise, rate_state, line, head, dist, ref_table, times, values, held_n, ref_state, weights,
+               stops, cond, noise, rate_state, line, head, dist, ref_table, times, values, held_n, ref_state, weights,
                n_internal, obs, rewards, terminated, truncated):  # fmt: skip
     """TRMSEnv.step for every active lane (module docstring). Per lane: model (0 standard, else
     kernels.identified.CODES), P (21) the standard model's parameters, K the identified model's
@@ -52,6 +52,8 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
         k = cond[i]
         if k[DELAY] > 0.0:  # conditions.Delay
             u_tail, u_main, head[i] = conditions.delayed(line[i, : 2 * int(k[DELAY])], head[i], u_tail, u_main)
+        m = MOTOR  # the DAC and the motors' dead zone (conditions.MotorInputs; zeros: the commands)
+        u_tail, u_main = conditions.motor_inputs((k[m], k[m + 1], k[m + 2], k[m + 3], k[m + 4]), u_tail, u_main)
         step = n[i]
         d_yaw = d_pitch = 0.0
         if k[DISTURBED] != 0.0:  # conditions.Disturbance
@@ -68,6 +70,9 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
             for _ in range(substeps[i]):
                 s7, failed_now = standard.rk4(pp, True, friction[i], vs[i], u_main, u_tail, d_yaw, d_pitch, s7, h[i])
                 failed = failed or failed_now
+                if not stops[i, 0] <= s7[0] <= stops[i, 1]:  # the beam at a stop (kernels.bounds.stop)
+                    q, dq = stop(s7[0], s7[1], stops[i, 0], stops[i, 1])
+                    s7 = (q, dq, s7[2], s7[3], s7[4], s7[5], s7[6])
             if not failed:
                 xi[0], xi[1], xi[2], xi[3], xi[4], xi[5], xi[6] = s7
             yaw, pitch, yaw_rate, pitch_rate = xi[2], xi[0], xi[3], xi[1]
@@ -78,6 +83,8 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
             for _ in range(substeps[i]):
                 s6, failed_now = identified.rk4(code, Ki, s6, u_tail, u_main, d_yaw, d_pitch, h[i])
                 failed = failed or failed_now
+                if not stops[i, 0] <= s6[identified.index(code)[2]] <= stops[i, 1]:  # the beam at a stop
+                    s6 = identified.stopped(code, s6, stops[i, 0], stops[i, 1])
             if not failed:
                 xi[0], xi[1], xi[2], xi[3], xi[4], xi[5] = s6
             iy, iyr, ip, ipr, it, im = identified.index(code)
@@ -108,8 +115,8 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
                 m = held_n[j, i]
                 s = ref_state[i, j]
                 o[4 + j], o[6 + j], o[8 + j], s[0], s[1], s[2] = reference.sample(
-                    int(R[0]), R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8], times[j, i, :m],
-                    values[j, i, : m + 1], t, s[0], s[1], s[2],
+                    int(R[0]), R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8], R[10], R[11], R[12],
+                    times[j, i, :m], values[j, i, : m + 1], t, s[0], s[1], s[2],
                 )  # fmt: skip
         for j in range(n_internal):
             o[10 + j] = inner[j]
@@ -164,7 +171,7 @@ class TRMSVectorEnv(gym.vector.VectorEnv):
             model=((N,), np.int64), P=((N, len(standard.PARAMS)), float), K=((N, 40), float), rest=((N,), float),
             friction=((N,), np.int64), vs=((N,), float), dt=((N,), float), h=((N,), float),
             substeps=((N,), np.int64), limits=((N, 2), float), x=((N, 7), float), n=((N,), np.int64),
-            n_steps=((N,), np.int64), bounds=((N, 2), float), cond=((N, len(COND)), float),
+            n_steps=((N,), np.int64), bounds=((N, 2), float), stops=((N, 2), float), cond=((N, len(COND)), float),
             noise=((N, 2, samples + 1), float), rate_state=((N, 2, 3), float), line=((N, max(line, 2)), float),
             head=((N,), np.int64), dist=((N, 2, max(samples, 1)), float), ref_table=((2, N, len(REF)), float),
             times=((2, N, max(held, 1)), float), values=((2, N, held + 1), float), held_n=((2, N), np.int64),
@@ -205,8 +212,9 @@ class TRMSVectorEnv(gym.vector.VectorEnv):
         L["limits"][i] = ep["limits"]
         L["n"][i], L["n_steps"][i] = ep["n"], run.n_steps
         L["bounds"][i] = run.max_abs_angle, run.max_abs_rate
+        L["stops"][i] = plant.pitch_stops
         L["noise"][i], L["dist"][i], L["line"][i], L["rate_state"][i] = 0.0, 0.0, 0.0, 0.0
-        L["cond"][i] = condition_row(s, ep["sensors"], ep["disturbance"], L["noise"][i], L["dist"][i])
+        L["cond"][i] = condition_row(s, ep["sensors"], ep["disturbance"], L["noise"][i], L["dist"][i], ep["motors"])
         if ep["sensors"] is not None:
             L["rate_state"][i] = ep["sensors"].states
         if ep["delay"] is not None:
@@ -251,7 +259,7 @@ class TRMSVectorEnv(gym.vector.VectorEnv):
         L = self._lanes
         self._step(
             ~self._autoreset, a, L["model"], L["P"], L["K"], L["rest"], L["friction"], L["vs"], L["dt"], L["h"],
-            L["substeps"], L["limits"], L["x"], L["n"], L["n_steps"], L["bounds"], L["cond"], L["noise"],
+            L["substeps"], L["limits"], L["x"], L["n"], L["n_steps"], L["bounds"], L["stops"], L["cond"], L["noise"],
             L["rate_state"], L["line"], L["head"], L["dist"], L["ref_table"], L["times"], L["values"], L["held_n"],
             L["ref_state"], self._weights, self._n_internal, self._obs, rewards, terminated, truncated,
         )  # fmt: skip

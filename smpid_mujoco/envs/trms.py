@@ -126,7 +126,7 @@ class TRMSEnv(gym.Env):
             AxisReference(s.reference.yaw, yaw0, dt, "yaw"),
             AxisReference(s.reference.pitch, pitch0, dt, "pitch"),
         )
-        self._sensors, self._delay, self._disturbance = make_conditions(s, yaw0, pitch0, True)
+        self._sensors, self._delay, self._disturbance, self._motors = make_conditions(s, yaw0, pitch0, True)
         self._n = 0
         self._applied: list[tuple[float, float]] = []
         obs, state = self._observation()
@@ -138,7 +138,7 @@ class TRMSEnv(gym.Env):
         scenario, plant, references, sensors, delay, disturbance (None where off), the sample index and
         the voltage limits."""
         return {"scenario": self._run, "plant": self._plant, "references": self._refs, "sensors": self._sensors,
-                "delay": self._delay, "disturbance": self._disturbance, "n": self._n,
+                "delay": self._delay, "disturbance": self._disturbance, "motors": self._motors, "n": self._n,
                 "limits": (self._tail_limit, self._main_limit)}  # fmt: skip
 
     def _observation(self):
@@ -171,6 +171,8 @@ class TRMSEnv(gym.Env):
         a_tail, a_main, u_tail, u_main = episode.voltages(a_tail, a_main, self._tail_limit, self._main_limit)
         if self._delay is not None:
             u_tail, u_main = self._delay(u_tail, u_main)
+        if self._motors is not None:  # the DAC and the motors' dead zone
+            u_tail, u_main = self._motors(u_tail, u_main)
         moments = (0.0, 0.0)
         if self._disturbance is not None:
             moments = self._disturbance(n)

@@ -16,9 +16,42 @@ numba through :func:`jit` (the ``batch`` extra), so a fast path is never a secon
 
 from __future__ import annotations
 
+import hashlib
+import os
 import types
+from pathlib import Path
 
 _COMPILED: dict = {}
+
+
+def _numba_cache_dir() -> None:
+    """Keep numba's on-disk cache in a folder named by the kernels' own text (NUMBA_CACHE_DIR, set before
+    numba is imported; a user's own setting wins). numba keys a cached function by its own file only, so a
+    lane loop compiled with a kernel of another file inlined would outlive an edit of that kernel: named by
+    the hash of every file whose code the compiled loops hold, a changed kernel is a new folder."""
+    if "NUMBA_CACHE_DIR" in os.environ:
+        return
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in [
+        *sorted(package.glob("kernels/*.py")),
+        package / "engines" / "batch_kernel.py",
+        package / "envs" / "lanes.py",
+    ]:
+        try:
+            digest.update(path.read_bytes())
+        except OSError:
+            return  # a package without its sources (a zip): numba's own place
+    home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    folder = home / "smpid-mujoco" / "numba" / digest.hexdigest()[:16]
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return  # not writable: numba's own place (next to the sources)
+    os.environ["NUMBA_CACHE_DIR"] = str(folder)
+
+
+_numba_cache_dir()
 
 
 def jit(f, inline: bool = False):

@@ -102,6 +102,26 @@ def disturbance_estimate(S, state):
     return state[2] if int(S[6]) >= OBSERVERS else 0.0
 
 
+def motor_input(u, step, limit, dead_zone):
+    """The voltage a motor gets for the command u: the DAC's level nearest u (levels ``step`` apart; 0: no
+    DAC) within +-limit, then the motor's dead zone: 0 within it, u - dead_zone sign(u) beyond (the
+    symmetric dead zone of G. Tao, P. V. Kokotovic, "Adaptive Control of Systems with Actuator and Sensor
+    Nonlinearities", Wiley 1996, ch. 3, of unit slope)."""
+    if step > 0.0:
+        u = max(-limit, min(limit, step * round(u / step)))
+    if dead_zone > 0.0:
+        if abs(u) <= dead_zone:
+            return 0.0
+        return u - dead_zone if u > 0.0 else u + dead_zone
+    return u
+
+
+def motor_inputs(M, u_tail, u_main):
+    """Both motors' voltages (motor_input) for the row M = (tail step, main step, tail limit, main limit,
+    dead zone); M all zeros: the commands themselves."""
+    return motor_input(u_tail, M[0], M[2], M[4]), motor_input(u_main, M[1], M[3], M[4])
+
+
 def delayed(line, head, u_tail, u_main):
     """The command of ``len(line) // 2`` steps ago, the new one stored in its place: (u_tail, u_main, head).
     ``line`` holds d (tail, main) pairs, primed with zeros; ``head`` is the oldest pair's index."""

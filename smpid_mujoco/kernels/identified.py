@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from . import rotondo2013, tastemirov2017
+from .bounds import stop
 
 CODES = {"rotondo2013": 1, "tastemirov2017": 2}
 
@@ -104,6 +105,13 @@ def replaced(x, i, v):
     """x with x[i] = v (a 6-tuple)."""
     return (v if i == 0 else x[0], v if i == 1 else x[1], v if i == 2 else x[2], v if i == 3 else x[3],
             v if i == 4 else x[4], v if i == 5 else x[5])  # fmt: skip
+
+
+def stopped(code, x, low, high):
+    """x with the beam at its mechanical pitch stops (kernels.bounds.stop on the pitch and its rate)."""
+    _, _, ip, ipr, _, _ = index(code)
+    angle, rate = stop(x[ip], x[ipr], low, high)
+    return replaced(replaced(x, ip, angle), ipr, rate)
 
 
 def rest_state(code, K, pitch, u_tail, u_main):

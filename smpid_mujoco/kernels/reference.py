@@ -44,13 +44,38 @@ def prefiltered(w, a, b, c, r, x1, x2, x3):
     return out0, out1, out2, r + a * d1, r + a * d2 + b * d1, r + a * d3 + b * d2 + c * d1
 
 
-def sample(code, offset, amplitude, period, omega, w, a, b, c, times, values, t, x1, x2, x3):
-    """The reference at sample time t — the waveform (code 0: the held values), through the prefilter
-    where w > 0 — and the prefilter's next state: (xd1, xd1', xd1'', x1, x2, x3)."""
+def limited(max_rate, max_accel, h, target, r, r_last):
+    """The reference moved toward ``target`` with its rate within +-max_rate and its acceleration within
+    +-max_accel (0: no limit), time-optimally: the fastest speed from which it can still stop at the target
+    slowing by max_accel h a sample (v^2/(2 a) + v h/2 <= |e|), never passing it within a sample, reached
+    within one sample's change of speed.
+    The state is this sample's value r and the last one: (xd1, xd1', xd1'', r next, r) — xd1' the speed
+    over the coming sample, xd1'' its change from the last, over h (control/reference.py's docstring)."""
+    v = (r - r_last) / h
+    e = target - r
+    speed = abs(e) / h
+    if max_rate > 0.0:
+        speed = min(speed, max_rate)
+    if max_accel > 0.0:  # slowing by max_accel h a sample covers v^2 / (2 a) + v h / 2: it must not pass e
+        a = max_accel
+        speed = min(speed, math.sqrt(0.25 * a * a * h * h + 2.0 * a * abs(e)) - 0.5 * a * h)
+    v_next = speed if e > 0.0 else -speed
+    if max_accel > 0.0:
+        v_next = min(max(v_next, v - max_accel * h), v + max_accel * h)
+    return r, v_next, (v_next - v) / h, r + h * v_next, r
+
+
+def sample(code, offset, amplitude, period, omega, w, a, b, c, max_rate, max_accel, h, times, values, t, x1, x2, x3):
+    """The reference at sample time t — the waveform (code 0: the held values), through the rate and
+    acceleration limits where either is set (its state (r, r_last) in x1, x2), else through the prefilter
+    where w > 0 — and the filter's next state: (xd1, xd1', xd1'', x1, x2, x3)."""
     if code == 0:
         r, r_d, r_dd = held(times, values, t), 0.0, 0.0
     else:
         r, r_d, r_dd = waveform(code, offset, amplitude, period, omega, t)
+    if max_rate > 0.0 or max_accel > 0.0:
+        out0, out1, out2, r_next, r_now = limited(max_rate, max_accel, h, r, x1, x2)
+        return out0, out1, out2, r_next, r_now, x3
     if w == 0.0:
         return r, r_d, r_dd, x1, x2, x3
     return prefiltered(w, a, b, c, r, x1, x2, x3)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from .actuation import actuate
-from .conditions import advance, axis_moment, delayed, disturbance_estimate, measure
+from .conditions import advance, axis_moment, delayed, disturbance_estimate, measure, motor_inputs
 from .identified import actuate as model_actuate
 from .identified import measured
 from .law import output, update
@@ -22,7 +22,7 @@ from .law import output, update
 
 def control(
     cy, cp, y_law, p_law, ref_yaw, ref_pitch, conditioned, sensors, noise, y_rate, p_rate, code, K, model_act,
-    estimate, R, act_state, dt, delay, line, head, disturbance, t, dist, state,
+    estimate, R, act_state, dt, delay, line, head, disturbance, t, dist, state, motors,
 ):  # fmt: skip  # at most 30 arguments: numba inlines no call of more (CPython packs them as *args)
     """One step at the true ``state`` (yaw, pitch, yaw_rate, pitch_rate), the references (xd, xd', xd'') of
     each axis held.
@@ -32,9 +32,10 @@ def control(
     this sample's ``noise`` on yaw and pitch, the rate estimators' states), the delay (``delay`` samples on
     ``line`` from ``head``) and the disturbances (``disturbance``: kernels.conditions.axis_moment's
     constants for yaw then pitch, then whether any is on; their noise ``dist`` this step, at time ``t``)
-    apply. ``code``: 0 the standard model's actuation (its ROW ``R``, state ``act_state``), else an
-    identified model's (kernels/identified.py: constants K, ``model_act`` = (inertia_yaw, inertia_pitch,
-    gravity, cross-reaction, lag compensation), its rotor ``estimate``).
+    and the motors' DAC and dead zone (``motors``: kernels.conditions.motor_inputs's row) apply.
+    ``code``: 0 the standard model's actuation (its ROW ``R``, state ``act_state``), else an identified
+    model's (kernels/identified.py: constants K, ``model_act`` = (inertia_yaw, inertia_pitch, gravity,
+    cross-reaction, lag compensation), its rotor ``estimate``).
 
     Returns (finite, v_yaw, v_pitch, u_tail, u_main, sat_tail, sat_main, d_yaw, d_pitch, y_law, p_law,
     y_rate, p_rate, estimate, act_state, head): ``finite`` False when the law's outputs are not numbers
@@ -75,6 +76,8 @@ def control(
     d_yaw = d_pitch = 0.0
     if conditioned and delay > 0:  # the command of d steps ago (conditions.Delay)
         ut, um, head = delayed(line, head, ut, um)
+    if conditioned:  # the DAC and the motors' dead zone (conditions.MotorInputs; zeros: the commands)
+        ut, um = motor_inputs(motors, ut, um)
     if conditioned and disturbance[8] != 0.0:  # the disturbances (conditions.Disturbance)
         d = disturbance
         d_yaw = axis_moment(d[0], d[1], d[2], d[3], t, dist[0])

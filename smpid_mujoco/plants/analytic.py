@@ -33,7 +33,7 @@ from __future__ import annotations
 import functools
 from dataclasses import asdict
 
-from ..kernels import standard
+from ..kernels import bounds, standard
 from ..params import TRMSParams
 from ..schema import ACTUATIONS, FRICTIONS, INPUT_UNITS
 from .base import InitialState, substeps
@@ -70,6 +70,7 @@ class AnalyticPlant:
         self._sgn = friction_law(friction, friction_velocity)
         self._friction_code = standard.FRICTION_CODES[friction]
         self._P = tuple(float(getattr(params, k)) for k in standard.PARAMS)  # the kernel's parameters, in order
+        self.pitch_stops = tuple(float(v) for v in params.pitch_range)  # the beam's mechanical range (bounds.stop)
         self._rotor_mode = actuation == "rotor"
         self.input_unit = INPUT_UNITS[actuation]
         self.nominal_inertia_yaw = params.I2
@@ -116,8 +117,11 @@ class AnalyticPlant:
         """n RK4 steps of the model with the inputs held (kernels/standard.py's step)."""
         P, rotor, friction, vs = self._P, self._rotor_mode, self._friction_code, self.friction_velocity
         u1, u2, d_yaw, d_pitch, h = self._u1, self._u2, self._d_yaw, self._d_pitch, self.physics_step
+        low, high = self.pitch_stops
         for _ in range(n):
             x, _ = standard.rk4(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x, h)
+            if not low <= x[0] <= high:  # the beam at a stop (kernels.bounds.stop)
+                x = (*bounds.stop(x[0], x[1], low, high), *x[2:])
         return x
 
     def disturb(self, yaw_moment: float, pitch_moment: float) -> None:

@@ -32,6 +32,7 @@ class ModelPlant:
         self._rotor_index = tuple(k for _, k in model.rotors)
         self.input_unit = INPUT_UNITS["rotor"]
         self.nominal_inertia_yaw, self.nominal_inertia_pitch = model.inertias(params, self.rest)
+        self.pitch_stops = tuple(float(v) for v in params.pitch_range)  # above horizontal, as the state's pitch
         self._u = (0.0, 0.0)
         self._d = (0.0, 0.0)  # external moments (disturb)
         self.reset(InitialState())
@@ -53,8 +54,12 @@ class ModelPlant:
     def step(self, u_tail: float, u_main: float, dt: float) -> None:
         code, K, h, x = self.code, self.constants, self.physics_step, self._x
         d_yaw, d_pitch = self._d
+        _, ip, _, ipr = self._i
+        low, high = self.pitch_stops
         for _ in range(substeps(dt, h)):
             x, _ = identified.rk4(code, K, x, u_tail, u_main, d_yaw, d_pitch, h)  # (math.cos(inf) raises first)
+            if not low <= x[ip] <= high:  # the beam at a stop (kernels.bounds.stop)
+                x = identified.stopped(code, x, low, high)
         self._x = x
 
     def observe(self) -> tuple[float, float, float, float]:

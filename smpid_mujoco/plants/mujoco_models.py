@@ -90,7 +90,7 @@ def rotondo_spec(p: Rotondo2013Params, *, timestep: float = 1e-3) -> mujoco.MjSp
         j = spec.joint(name)
         j.damping = [damping, 0.0, 0.0]
         j.frictionloss = 0.0
-    spec.joint("pitch").range = [-1.5, 1.2]  # above horizontal: the model's rest -0.62 rad inside
+    spec.joint("pitch").range = list(p.pitch_range)  # above horizontal: the model's rest -0.62 rad inside
     place_rotors(spec, p.l_m, p.l_t)
     return spec
 
@@ -261,7 +261,7 @@ def tastemirov_spec(p: Tastemirov2017Params, *, timestep: float = 1e-3) -> mujoc
     yaw = spec.joint("yaw")
     yaw.stiffness = [p.Cc, 0.0, 0.0]
     yaw.springref = p.phi_zero
-    spec.joint("pitch").range = [-1.5, 1.2]  # above horizontal: the model's rest -0.54 rad inside
+    spec.joint("pitch").range = list(p.pitch_range)  # above horizontal: the model's rest -0.54 rad inside
     place_rotors(spec, p.lm, p.lt)
     for name, pos, axis, spin, kt, kv, r, fv in (
         ("main_rotor", [p.lm, 0.0, 0.0], [0.0, 0.0, 1.0], p.Im1, p.ktm, p.kvm, p.Rm, p.fvm),

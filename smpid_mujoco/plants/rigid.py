@@ -31,6 +31,7 @@ from dataclasses import asdict, dataclass
 import mujoco
 import numpy as np
 
+from ..kernels import bounds
 from ..model import compile_model
 from ..params import TRMSParams
 from ..schema import RigidTerms
@@ -172,8 +173,11 @@ class RigidBodyPlant(AnalyticPlant):
         u1, u2 = self._u1, self._u2
         f = lambda s: self.derivatives(s, u1, u2)  # noqa: E731
         h = self.physics_step
+        low, high = self.pitch_stops
         for _ in range(n):
             x = rk4_step(f, x, h)
+            if not low <= x[0] <= high:  # the beam at a stop (kernels.bounds.stop)
+                x = (*bounds.stop(x[0], x[1], low, high), *x[2:])
         return x
 
     def describe(self) -> dict:

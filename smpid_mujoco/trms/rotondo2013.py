@@ -89,10 +89,17 @@ class Rotondo2013Params:
     k_g: float = _r(0.2, "1", "gyroscopic coefficient (yaw rate on pitch)", ge=-100.0)
     u_tail_max: float = _r(2.5, "V", "tail motor input limit", ge=1e-3, source=_LIM)
     u_main_max: float = _r(2.0, "V", "main motor input limit", ge=1e-3, source=_LIM)
+    pitch_range: tuple[float, float] = setting(
+        (-1.5, 1.2), "rad", "the beam's mechanical pitch stops above horizontal (both forms; the model's rest "
+        "-0.62 rad inside)", ge=-3.14, le=3.14, source=_LIM,
+    )  # fmt: skip
 
     def check(self, where: str) -> None:
         """The beam these masses and lengths describe must be a rigid body (its MuJoCo form is built from it)."""
         from ..errors import InputError
+
+        if not self.pitch_range[0] < self.pitch_range[1]:
+            raise InputError(f"{where}.pitch_range" if where else "pitch_range", "must be [low, high] with low < high")
 
         principal = self.beam_principal_inertias()
         a, b, c = sorted(principal)

@@ -96,9 +96,17 @@ class Tastemirov2017Params:
     Hy: float = _t(6.6120e-3, "kg*m^2", "axis coupling inertia, sin(psi) part", ge=-100.0)
     phi_zero: float = _t(0.0, "rad", "yaw where the cable exerts no moment", ge=-100.0, source=_EQ)
     u_max: float = _t(2.5, "V", "motor input limit, both motors", ge=1e-3, le=1000.0, source=_LIM)
+    pitch_range: tuple[float, float] = setting(
+        (-1.5, 1.2), "rad", "the beam's mechanical pitch stops above horizontal (both forms; the model's rest "
+        "-0.54 rad inside)", ge=-3.14, le=3.14, source=_LIM,
+    )  # fmt: skip
 
     def check(self, where: str) -> None:
-        """No cross-field rule: every set within the bounds is a valid model."""
+        """One cross-field rule: the pitch stops in order."""
+        from ..errors import InputError
+
+        if not self.pitch_range[0] < self.pitch_range[1]:
+            raise InputError(f"{where}.pitch_range" if where else "pitch_range", "must be [low, high] with low < high")
 
     def J(self, psi: float) -> float:
         """Yaw inertia at pitch psi."""
