@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from smpid_mujoco.engines.loop import simulate
+from smpid_mujoco.outputs import Output
 from smpid_mujoco.scenarios import load
 
 ESTIMATORS = {
@@ -85,9 +86,7 @@ def main(argv: list[str] | None = None) -> None:
     text = "\n".join(lines) + "\n"
     print(text, end="")
     if args.out is not None:
-        tmp = args.out.with_name(f".{args.out.name}.tmp")
-        tmp.write_text(text)
-        tmp.replace(args.out)  # atomic
+        Output(args.out, "--out").write_text(text)  # atomic: the old file or the new one
 
 
 if __name__ == "__main__":

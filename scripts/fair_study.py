@@ -24,6 +24,7 @@ from pathlib import Path
 from smpid_mujoco.campaign import load_campaign
 from smpid_mujoco.campaign.report import wilson
 from smpid_mujoco.campaign.tune import evaluate, tune
+from smpid_mujoco.outputs import Output
 
 ROOT = Path(__file__).resolve().parents[1]
 # each controller's four own constants, tuned within the same kind of bounds
@@ -82,9 +83,7 @@ def main(argv: list[str] | None = None) -> None:
         text = "\n".join(study(args.campaign, args.budget, args.train_cases, args.cases, Path(work)))
     print(text)
     if args.out is not None:
-        tmp = args.out.with_name(f".{args.out.name}.tmp")
-        tmp.write_text(text)
-        tmp.replace(args.out)  # atomic
+        Output(args.out, "--out").write_text(text)  # atomic: the old file or the new one
 
 
 if __name__ == "__main__":

@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
+from smpid_mujoco.outputs import Output
+
 HEAD = "| {} | runs | success | saturated last 1 s | yaw \\|final error\\| p50, p90 [rad] |"
 
 
@@ -79,9 +81,7 @@ def main(argv: list[str] | None = None) -> None:
         if path.exists():
             text += facts(pq.read_table(path).to_pydict())
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_name(f".{args.out.name}.tmp")
-    tmp.write_text("\n".join(text))
-    tmp.replace(args.out)  # atomic: a reader sees the old file or the new one
+    Output(args.out, "--out").write_text("\n".join(text))  # atomic: a reader sees the old file or the new one
     print("\n".join(text))
 
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..config import dict_to_toml, nested
 from ..errors import InputError
+from ..outputs import Output
 from ..scenarios import controller_model, scenario_data
 from .report import wilson
 from .run import run_rows
@@ -262,12 +263,7 @@ def _read_log(path: Path) -> dict:
 
 
 def _write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)  # atomic: the old file or the new one
-    finally:
-        tmp.unlink(missing_ok=True)
+    Output(path, "--out").write_text(text)  # atomic: the old file or the new one (outputs.Output)
 
 
 def _tuned_toml(campaign: Campaign, tuned: dict) -> str:
