@@ -59,7 +59,7 @@ class ClosedLoop:
 
     def __call__(self, t, yaw, pitch, yaw_rate, pitch_rate, ry, ry_d, ry_dd, rp, rp_d, rp_dd, d_yaw=0.0, d_pitch=0.0):
         """The plant's inputs for this sample and the row's policy columns; d_yaw, d_pitch: the lumped
-        disturbances an extended state observer estimates (the law subtracts them where told to)."""
+        disturbances an observer (kalman, eso) estimates (the law subtracts them where told to)."""
         cy, cp = self.yaw, self.pitch
         v_yaw = cy.output(ry, ry_d, ry_dd, yaw, yaw_rate, d_yaw)
         v_pitch = cp.output(rp, rp_d, rp_dd, pitch, pitch_rate, d_pitch)
