@@ -910,6 +910,13 @@ MUTANTS = [
         "MuJoCo lanes: the reference filters started from the table's last column",
         "test_batch",
     ),
+    (
+        M + "campaign/sweep.py",
+        '            "code": code_fingerprint(),\n',
+        "",
+        "campaign: the resume key without the code (an edited module resumes old shards)",
+        "test_campaign",
+    ),
 ]
 
 

@@ -579,3 +579,32 @@ def test_the_fair_study_runs_reduced(tmp_path):
         for cell in r.split(" | ")[3:5]:
             percent = float(cell.split(" %")[0])
             assert any(abs(percent - 100 * k / 6) < 0.06 for k in range(7)), r
+
+
+def test_a_dir_swept_by_other_code_is_not_resumed(tmp_path):
+    """The resume key holds the package's code (resources.code_fingerprint): the same sources in another
+    place resume a DIR, an edited module does not — it is refused, one line, exit 2, the shards kept."""
+    import smpid_mujoco
+
+    source = Path(smpid_mujoco.__file__).parent
+    for name in ("same", "edited"):
+        shutil.copytree(source, tmp_path / name / "smpid_mujoco", symlinks=False,
+                        ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+    module = tmp_path / "edited" / "smpid_mujoco" / "summary.py"
+    module.write_text(module.read_text() + "\n# an edit\n")
+    campaign = write(tmp_path, cases=2, shard=2)
+
+    def sweep_with(code: str) -> subprocess.CompletedProcess:
+        env = {**os.environ, "PYTHONPATH": str(tmp_path / code)}
+        args = [sys.executable, "-m", "smpid_mujoco", "sweep", str(campaign), "--out", str(tmp_path / "out"),
+                "--engine", "serial", "--quiet"]  # fmt: skip
+        return subprocess.run(args, env=env, cwd=tmp_path, capture_output=True, text=True)
+
+    first = sweep_with("same")
+    assert first.returncode == 0, first.stderr
+    shards = sorted(os.listdir(tmp_path / "out" / "shards"))
+    assert sweep_with("same").returncode == 0  # the same code elsewhere: resumed, nothing to run
+    edited = sweep_with("edited")
+    assert edited.returncode == 2
+    one_line_error(edited.stderr, "holds the shards of another campaign")
+    assert sorted(os.listdir(tmp_path / "out" / "shards")) == shards

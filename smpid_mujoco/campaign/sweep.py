@@ -6,7 +6,8 @@ carrying the key in its metadata), and at the end ``cases.parquet`` (every shard
 ``summary.md``, ``summary.png`` and ``worst.rrd`` (smpid_mujoco.campaign.report). The same command on the
 same DIR after Ctrl-C, kill -9 or a lost worker runs only the shards that are missing and gives the same
 table. The key covers everything that decides a run — the campaign's layers, the base scenario's every
-field (an edited base file is another campaign), the versions — and lives with each shard, so a shard of
+field (an edited base file is another campaign), the versions and the package's code
+(resources.code_fingerprint) — and lives with each shard, so a shard of
 another campaign is never taken, even with campaign.toml gone; a DIR that holds another campaign is
 refused; an empty or unreadable shard is run again. One sweep at a time holds DIR (shards/.sweep.lock, freed
 by the system when its process ends, also by kill -9): a second one is refused and touches nothing.
@@ -47,12 +48,19 @@ def _resolved(campaign: Campaign) -> dict:
     import numpy
 
     from ..config import to_dict
+    from ..resources import code_fingerprint
     from ..scenarios import load
 
     return {
         "campaign": campaign.to_toml_dict(),
         "base_scenario": to_dict(load(campaign.base) if not isinstance(campaign.base, Scenario) else campaign.base),
-        "versions": {"smpid-mujoco": __version__, "mujoco": mujoco.__version__, "numpy": numpy.__version__},
+        # the code too: a resumed sweep never mixes shards of two codes under one version number
+        "versions": {
+            "smpid-mujoco": __version__,
+            "code": code_fingerprint(),
+            "mujoco": mujoco.__version__,
+            "numpy": numpy.__version__,
+        },  # fmt: skip
     }
 
 
