@@ -4,7 +4,8 @@ model ideal, with the lab's sensors and delay, the identified models under them)
 bare open-loop ``mujoco.batch.Batch`` stepping of the same model with the same threads; single closed-loop
 runs against bare ``mj_step``; a second process's first lanes (numba's cache loaded, not compiled); the
 vector environment over 64 lanes against a ``SyncVectorEnv``; and the two shipped campaigns on the default
-engine (wall time of ``smpid-mujoco sweep``, the report included). Medians of 3 where repeated.
+engine (wall time of ``smpid-mujoco sweep``, the report included), and a ``tune`` of four fields with
+2,000 runs (issue 23). Medians of 3 where repeated.
 
     .venv/bin/python scripts/study_benchmark.py [--lanes 256] [--skip-campaigns]
 """
@@ -118,6 +119,23 @@ def sweep_seconds(name: str) -> float:
         return time.perf_counter() - t0
 
 
+def tune_seconds(budget: int = 2000, cases: int = 20) -> float:
+    """Wall time of ``smpid-mujoco tune`` of four fields with ``budget`` runs on the robustness campaign
+    reduced to ``cases`` cases (issue 23's target: <= 2 min on analytic lanes), evaluations included."""
+    import dataclasses
+
+    from smpid_mujoco.campaign import load_campaign
+    from smpid_mujoco.campaign.tune import tune
+
+    c = dataclasses.replace(load_campaign(ROOT / "campaigns" / "robustness.toml"), cases=cases)
+    fields = ",".join(f"controller.{axis}.{name}=0.01:1" for name in ("boundary_layer", "dead_zone")
+                      for axis in ("yaw", "pitch"))  # fmt: skip
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        tune(c, fields, budget, Path(out) / "tune", quiet=True)
+        return time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--lanes", type=int, default=256)
@@ -144,6 +162,7 @@ def main() -> None:
         "MuJoCo fit of three parameters, 20 s: its Jacobian's columns are lanes, 1.08 x (docs/fit.md, 2 min a fit: "
         "not rerun here); target >= 3 x not met"
     )
+    print(f"tune, 4 fields, 2,000 runs (robustness, 20 cases): {tune_seconds():.1f} s (target <= 120 s)")
     if not a.skip_campaigns:
         print("the shipped campaigns on the default engine (wall time, report included):")
         for name, target in (("robustness", 10.0), ("published_models", 60.0)):
