@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 LOCK   ?= constraints.txt
 PIN    := $(if $(LOCK),-c $(LOCK))
 
-.PHONY: demo test paper conditions study fair-study fit-coverage estimators lint mutants lock clean
+.PHONY: demo test paper conditions study fair-study lab-rotor fit-coverage estimators lint mutants lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -54,6 +54,12 @@ study: $(VENV)/.installed-study
 # held-out draws: results/study/fair.md
 fair-study: $(VENV)/.installed-test
 	$(BIN)/python scripts/fair_study.py --out results/study/fair.md
+
+# lab-rotor: the PID and the paper's law each tuned with the same budget for the voltage-limited TRMS under the
+# lab's sensors on the three models (the controller believing the standard one); the best is written to
+# scenarios/lab_rotor.toml, judged on every model and plant and under +-20 % uncertainty: results/lab_rotor/
+lab-rotor: $(VENV)/.installed-test
+	$(BIN)/python scripts/lab_rotor.py --out results/lab_rotor
 
 # How often fit's 95 % intervals hold a known truth, both plants, ten noise seeds: results/fit_coverage.md
 fit-coverage: $(VENV)/.installed-test

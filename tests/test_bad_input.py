@@ -157,7 +157,9 @@ def test_a_hand_built_scenario_is_validated_by_the_library_entry():
 def test_scenarios_show_names_its_own_option():
     code, out, err = run_cli("scenarios", "--show", "nope")
     assert code == 2 and out == ""
-    one_line_error(err, "--show: unknown scenario 'nope'; built-ins: paper, paper-rotor, second-order, lab, trms-rotor")
+    one_line_error(
+        err, "--show: unknown scenario 'nope'; built-ins: paper, paper-rotor, second-order, lab, lab-rotor, trms-rotor"
+    )
 
 
 def test_the_largest_seed_the_schema_prints_is_accepted(in_tmp):

@@ -207,6 +207,7 @@ def test_scenarios_lists_builtins_and_shows_a_loadable_toml(tmp_path):
         "paper-rotor",
         "second-order",
         "lab",
+        "lab-rotor",
         "trms-rotor",
         "trms-rotor-models",
     ]

@@ -64,7 +64,7 @@ def test_the_packaged_files_are_found_through_importlib_resources():
 
     assert model_file().read_text().lstrip().startswith("<!--")
     assert model_file("scene.xml").is_file()
-    assert list(scenario_files()) == ["lab", "trms-rotor", "trms-rotor-models"]
+    assert list(scenario_files()) == ["lab", "lab-rotor", "trms-rotor", "trms-rotor-models"]
     assert (ROOT / "models" / "trms.xml").read_bytes() == model_file().read_bytes()
 
 

@@ -1,0 +1,188 @@
+"""The lab-rotor scenario's study: each controller tuned with the same budget for the voltage-limited TRMS
+under the lab's sensors, the controller believing the standard model on every plant, and the best judged.
+
+1. ``smpid-mujoco tune`` (differential evolution, seed 0, the same budget of runs for each) of the PID
+   baseline and of the paper's law on ``campaigns/lab_rotor_tuning.toml`` (the three published models as
+   plants, three draws of noise and initial pose each; analytic lanes), each over its own constants, the
+   motor-lag compensation and the Kalman filter's disturbance drift. Each is judged on fresh draws too
+   (the held-out seed). The best on the training draws (tune's objective) is the one ``lab-rotor`` ships.
+2. The shipped ``scenarios/lab_rotor.toml`` against the rotor goal on every model and both plants
+   (``--model M --plant P``), and the +-20 % plant-uncertainty campaign ``campaigns/lab_rotor.toml`` on it.
+
+    .venv/bin/python scripts/lab_rotor.py [--budget 2268] [--out results/lab_rotor] [--cases 1000]
+
+``make lab-rotor`` runs it as shipped (≈ 30 min here: the tunings take most of it); tests/test_lab_rotor.py
+runs a reduced version.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from smpid_mujoco import load_scenario, simulate
+from smpid_mujoco.campaign import load_campaign
+from smpid_mujoco.campaign.report import wilson
+from smpid_mujoco.campaign.run import judge
+from smpid_mujoco.campaign.tune import objective, tune
+from smpid_mujoco.outputs import Output
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = ("standard", "rotondo2013", "tastemirov2017")
+COMMON = "controller.motor_lag_compensation=0.02:0.5,sensors.kalman_disturbance_drift=0.1:10"
+FIELDS = {
+    "pid": "controller.yaw.pid_bandwidth=1:8,controller.pitch.pid_bandwidth=0.5:5,"
+    "controller.yaw.pid_plant_damping=0:2,controller.pitch.pid_plant_damping=0:3,"
+    + COMMON
+    + ",sensors.kalman_acceleration_noise=0.01:1",
+    "smpid": "controller.yaw.lam=1:10,controller.pitch.lam=0.5:5,controller.yaw.k=0.03:1,controller.pitch.k=0.05:2,"
+    "controller.yaw.boundary_layer=0.05:1,controller.pitch.boundary_layer=0.05:1," + COMMON,
+}
+
+
+def rate(success: float, n: int) -> str:
+    lo, hi = wilson(round(success * n), n)
+    return f"{100 * success:.1f} % ({100 * lo:.1f}–{100 * hi:.1f})"
+
+
+def tunings(campaign_file: Path, budget: int, out: Path) -> tuple[list[str], str]:
+    """Tune every controller of FIELDS into out/<kind>; the table and the best kind (training objective)."""
+    base = load_campaign(campaign_file)
+    lines = [
+        f"## Each controller tuned with the same budget ({budget} runs)",
+        "",
+        f"`smpid-mujoco tune campaigns/{campaign_file.name}` (seed 0; {base.runs} training runs: the three models × "
+        f"{base.cases} draws, seed {base.seed}), then judged on fresh draws (seed {base.seed + 1}). Success by the "
+        "rotor goal, 95 % Wilson intervals; IAE = mean of both axes' ∫|e| dt over the runs [rad·s].",
+        "",
+        "| controller | tuned values | training success, IAE | held-out success, IAE |",
+        "|---|---|---|---|",
+    ]
+    best, score = "", math.inf
+    for kind, fields in FIELDS.items():
+        c = dataclasses.replace(base, fixed={**base.fixed, "controller.kind": kind})
+        t0 = time.perf_counter()
+        r = tune(c, fields, budget, out / kind, seed=0, quiet=True)
+        print(f"{kind}: tuned in {time.perf_counter() - t0:.0f} s", flush=True)
+        values = ", ".join(f"`{k.split('.', 1)[1]}` {v:.4g}" for k, v in r.tuned.items())
+        (ts, tc), (hs, hc) = r.training["tuned"], r.held_out["tuned"]
+        lines.append(f"| {kind} | {values} | {rate(ts, c.runs)}, {tc:.3g} | {rate(hs, c.runs)}, {hc:.3g} |")
+        if objective(ts, tc, c.runs) < score:
+            best, score = kind, objective(ts, tc, c.runs)
+    return lines + ["", f"Best on the training draws: **{best}** (`{out.name}/{best}/tuned.toml`).", ""], best
+
+
+def goal_rows(scenario: Path, plants: tuple[str, ...] = ("mujoco", "analytic")) -> list[str]:
+    """The rotor goal of ``scenario`` on every model and ``plants`` (one run each)."""
+    success = load_campaign(ROOT / "campaigns" / "lab_rotor.toml").success
+    lines = [
+        f"## `{scenario.name}` on every model and plant (the controller believes the standard model)",
+        "",
+        "| model | plant | max \\|error\\| after 15 s: yaw, pitch [rad] | saturated over the last second | goal met |",
+        "|---|---|---|---|---|",
+    ]
+    for model in MODELS:
+        for plant in plants:
+            s = load_scenario(str(scenario), overrides={"plant.kind": plant, "plant.model": model})
+            tr = simulate(s)
+            verdict = judge(tr, success, s.run.duration)
+            if tr.diverged:
+                lines.append(f"| {model} | {plant} | diverged at {tr.diverged['time']:.3g} s | | no |")
+                continue
+            after = tr["t"] >= success.settle_by
+            ey, ep = (float(np.max(np.abs(tr[f"{a}_ref"][after] - tr[a][after]))) for a in ("yaw", "pitch"))
+            sat = "yes" if verdict["saturated_last"] else "no"
+            lines.append(
+                f"| {model} | {plant} | {ey:.3g}, {ep:.3g} | {sat} | {'**yes**' if verdict['success'] else 'no'} |"
+            )
+    return lines + [""]
+
+
+def uncertainty(cases: int, work: Path) -> list[str]:
+    from smpid_mujoco import sweep
+
+    c = load_campaign(ROOT / "campaigns" / "lab_rotor.toml")
+    c = dataclasses.replace(c, cases=cases)
+    shutil.rmtree(work, ignore_errors=True)  # the script's own output, of the scenario it has just written
+    table = sweep(c, work, quiet=True).table
+    # every run's row kept beside the summary (tests/test_lab_rotor.py recomputes the first cases)
+    shutil.copyfile(work / "cases.parquet", work.parent / "uncertainty.parquet")
+    success = np.array(table["success"], dtype=bool)
+    return [
+        "## ±20 % plant uncertainty (`campaigns/lab_rotor.toml`, standard model, the controller's model nominal)",
+        "",
+        f"{cases} fresh draws (seed {c.seed}): success **{rate(success.mean(), success.size)}** "
+        "(target of issue 23: ≥ 90 %).",
+        "",
+    ]
+
+
+HEADER = """# GENERATED by `make lab-rotor` (scripts/lab_rotor.py) from {source}: edit the tuning, not this file.
+#
+# lab-rotor: the voltage-limited TRMS (rotor actuation, +-2.5 V, motor lags) under the lab's sensors
+# (4096-count encoders, 1e-3 rad noise, one sample of delay; rates and the lumped disturbance by the
+# Kalman filter), feasible square waves from rest (20 s period about 0.4 rad yaw and 0.2 rad pitch,
+# +-0.1 rad, 0.05 rad/s and 0.05 rad/s^2 at most), the controller believing the standard model's published
+# values whatever the plant ([controller.model]). The controller and its constants are the best of
+# scripts/lab_rotor.py's tunings (each controller tuned with the same budget on the three models'
+# analytic forms); docs/results.md "lab-rotor" gives how it does on every model and plant.
+#
+#   smpid-mujoco simulate --scenario lab-rotor                       # MuJoCo, the standard model
+#   smpid-mujoco simulate --scenario lab-rotor --model rotondo2013 --plant analytic
+"""
+
+
+def write_scenario(kind: str, tuned_dir: Path, campaign_file: Path, path: Path) -> None:
+    """scenarios/lab_rotor.toml from the best tuning: the tuning's base, [set] and tuned values, on the
+    MuJoCo plant by default, the controller's model named (so that --model moves the plant only)."""
+    from smpid_mujoco.config import dict_to_toml, nested
+    from smpid_mujoco.scenarios import scenario_data
+
+    c = load_campaign(campaign_file)
+    # the tuning's base, [set], controller and tuned values, from rest (the tuning drew the pose about it)
+    fixed = {**c.fixed, "controller.kind": kind, "initial.yaw": 0.0, "initial.pitch": 0.0, **_read_tuned(tuned_dir)}
+    fixed.pop("plant.kind", None)
+    data = scenario_data(c.base, [nested(fixed)], option="lab-rotor")
+    data["name"] = "lab-rotor"
+    data["description"] = (
+        "The voltage-limited TRMS under the lab's sensors, feasible square waves, the controller believing the "
+        "standard model: the best of each controller tuned with the same budget on the three published models."
+    )
+    data["controller"]["model"] = {"name": "standard"}
+    del data["params"]  # the plant's model's published values, whichever --model names
+    text = HEADER.format(source=f"{tuned_dir.parent.name}/{tuned_dir.name}/tune.json") + dict_to_toml(data)
+    Output(path, "--scenario").write_text(text)
+
+
+def _read_tuned(tuned_dir: Path) -> dict:
+    import json
+
+    rows = [json.loads(line) for line in (tuned_dir / "evaluations.jsonl").read_text().splitlines() if line.strip()]
+    return min(rows, key=lambda e: e["objective"])["values"]  # what tune() chose (its best evaluated)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--campaign", type=Path, default=ROOT / "campaigns" / "lab_rotor_tuning.toml")
+    ap.add_argument("--budget", type=int, default=2268)
+    ap.add_argument("--cases", type=int, default=1000, help="draws of the +-20 %% campaign")
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "lab_rotor")
+    ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "lab_rotor.toml")
+    args = ap.parse_args(argv)
+    lines = ["# lab-rotor: each controller tuned for the voltage-limited TRMS under the lab's sensors", ""]
+    table, best = tunings(args.campaign, args.budget, args.out)
+    write_scenario(best, args.out / best, args.campaign, args.scenario)
+    lines += table + goal_rows(args.scenario) + uncertainty(args.cases, args.out / "uncertainty")
+    text = "\n".join(lines)
+    print(text)
+    Output(args.out / "summary.md", "--out").write_text(text)  # atomic: the old file or the new one
+
+
+if __name__ == "__main__":
+    main()

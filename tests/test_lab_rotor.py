@@ -1,0 +1,65 @@
+"""The lab-rotor scenario (issue 23, item 6) and its study, scripts/lab_rotor.py (make lab-rotor), reduced:
+the shipped scenario is what the committed tunings chose, the goal table's analytic rows and the first
+cases of the +-20 % campaign recompute to the published figures, and the belief stays the standard model
+whatever plant --model names."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+
+from smpid_mujoco import load_scenario
+from smpid_mujoco.campaign import load_campaign, sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results" / "lab_rotor"
+sys.path.insert(0, str(ROOT / "scripts"))
+import lab_rotor  # noqa: E402  (scripts/ is not a package)
+
+
+def _best_objective(kind: str) -> float:
+    rows = (RESULTS / kind / "evaluations.jsonl").read_text().splitlines()
+    return min(json.loads(r)["objective"] for r in rows if r.strip())
+
+
+def test_the_shipped_scenario_is_the_best_tuning_written_out(tmp_path):
+    # the tunings' budgets are equal (the fair comparison) and the best on the training draws is shipped
+    budgets = {json.loads((RESULTS / k / "tune.json").read_text())["budget"] for k in lab_rotor.FIELDS}
+    assert budgets == {2268}
+    best = min(lab_rotor.FIELDS, key=_best_objective)
+    lab_rotor.write_scenario(best, RESULTS / best, ROOT / "campaigns" / "lab_rotor_tuning.toml", tmp_path / "s.toml")
+    assert (tmp_path / "s.toml").read_text() == (ROOT / "scenarios" / "lab_rotor.toml").read_text()
+
+
+def test_the_controller_believes_the_standard_model_on_every_plant():
+    for model in ("rotondo2013", "tastemirov2017"):
+        s = load_scenario("lab-rotor", overrides={"plant.model": model})
+        assert s.plant.model == model and s.controller.model.name == "standard"
+        assert s.initial.yaw == 0.0 and s.initial.pitch == 0.0  # from rest
+        assert s.sensors.encoder_counts_yaw == 4096 and s.sensors.noise_pitch == 1e-3 and s.sensors.delay == 1
+
+
+def test_the_goal_table_recomputes_on_the_analytic_plants():
+    published = (RESULTS / "summary.md").read_text().splitlines()
+    rows = lab_rotor.goal_rows(ROOT / "scenarios" / "lab_rotor.toml", plants=("analytic",))
+    rows = [r for r in rows if "| analytic |" in r]
+    assert len(rows) == 3 and all(r in published for r in rows)
+    assert "| standard | analytic |" in rows[0] and rows[0].endswith("**yes** |")  # met on the standard model
+
+
+def test_the_uncertainty_campaign_recomputes_its_first_cases(tmp_path):
+    # the same draws (per-case seeds): the first 24 cases' verdicts and errors are the published ones
+    c = dataclasses.replace(load_campaign(ROOT / "campaigns" / "lab_rotor.toml"), cases=24)
+    mine = sweep(c, tmp_path / "out", quiet=True, report=False).table.to_pydict()
+    stored = pq.read_table(RESULTS / "uncertainty.parquet").to_pydict()
+    assert list(mine["success"]) == stored["success"][:24]
+    a = np.array([np.nan if v is None else v for v in mine["max_error_after_settle"]], dtype=float)
+    b = np.array([np.nan if v is None else v for v in stored["max_error_after_settle"][:24]], dtype=float)
+    np.testing.assert_allclose(a, b, rtol=1e-9, equal_nan=True)
+    rate = np.mean(stored["success"])
+    assert f"success **{100 * rate:.1f} %" in (RESULTS / "summary.md").read_text()
