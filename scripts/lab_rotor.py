@@ -2,7 +2,8 @@
 under the lab's sensors, the controller believing the standard model on every plant, and the best judged.
 
 1. ``smpid-mujoco tune`` (differential evolution, seed 0, the same budget of runs for each) of the PID
-   baseline and of the paper's law on ``campaigns/lab_rotor_tuning.toml`` (the three published models as
+   baseline and of the paper's law, each also with the Kalman filter's disturbance estimate subtracted
+   (VARIANTS), on ``campaigns/lab_rotor_tuning.toml`` (the three published models as
    plants, three draws of noise and initial pose each; analytic lanes), each over its own constants, the
    motor-lag compensation and the Kalman filter's disturbance drift. Each is judged on fresh draws too
    (the held-out seed). The best on the training draws (tune's objective) is the one ``lab-rotor`` ships.
@@ -11,7 +12,7 @@ under the lab's sensors, the controller believing the standard model on every pl
 
     .venv/bin/python scripts/lab_rotor.py [--budget 2268] [--out results/lab_rotor] [--cases 1000]
 
-``make lab-rotor`` runs it as shipped (≈ 30 min here: the tunings take most of it); tests/test_lab_rotor.py
+``make lab-rotor`` runs it as shipped (≈ 5 min here, two tunings at a time); tests/test_lab_rotor.py
 runs a reduced version.
 """
 
@@ -22,6 +23,7 @@ import dataclasses
 import math
 import shutil
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -36,13 +38,24 @@ from smpid_mujoco.outputs import Output
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ("standard", "rotondo2013", "tastemirov2017")
 COMMON = "controller.motor_lag_compensation=0.02:0.5,sensors.kalman_disturbance_drift=0.1:10"
-FIELDS = {
-    "pid": "controller.yaw.pid_bandwidth=1:8,controller.pitch.pid_bandwidth=0.5:5,"
+PID = (
+    "controller.yaw.pid_bandwidth=1:8,controller.pitch.pid_bandwidth=0.5:5,"
     "controller.yaw.pid_plant_damping=0:2,controller.pitch.pid_plant_damping=0:3,"
     + COMMON
-    + ",sensors.kalman_acceleration_noise=0.01:1",
-    "smpid": "controller.yaw.lam=1:10,controller.pitch.lam=0.5:5,controller.yaw.k=0.03:1,controller.pitch.k=0.05:2,"
-    "controller.yaw.boundary_layer=0.05:1,controller.pitch.boundary_layer=0.05:1," + COMMON,
+    + ",sensors.kalman_acceleration_noise=0.01:1"
+)
+SMPID = (
+    "controller.yaw.lam=1:10,controller.pitch.lam=0.5:5,controller.yaw.k=0.03:1,controller.pitch.k=0.05:2,"
+    "controller.yaw.boundary_layer=0.05:1,controller.pitch.boundary_layer=0.05:1," + COMMON
+)
+# the lumped disturbance the Kalman filter estimates subtracted in the law (active disturbance rejection)
+DFF = {"controller.yaw.disturbance_feedforward": True, "controller.pitch.disturbance_feedforward": True}
+# each variant: what it sets on the tuning campaign, and the fields it tunes
+VARIANTS = {
+    "pid": ({"controller.kind": "pid"}, PID),
+    "smpid": ({"controller.kind": "smpid"}, SMPID),
+    "pid-dff": ({"controller.kind": "pid", **DFF}, PID),
+    "smpid-dff": ({"controller.kind": "smpid", **DFF}, SMPID),
 }
 
 
@@ -51,8 +64,9 @@ def rate(success: float, n: int) -> str:
     return f"{100 * success:.1f} % ({100 * lo:.1f}–{100 * hi:.1f})"
 
 
-def tunings(campaign_file: Path, budget: int, out: Path) -> tuple[list[str], str]:
-    """Tune every controller of FIELDS into out/<kind>; the table and the best kind (training objective)."""
+def tunings(campaign_file: Path, budget: int, out: Path, workers: int = 2) -> tuple[list[str], str]:
+    """Tune every variant of VARIANTS into out/<name> (``workers`` at once); the table and the best variant
+    (by the training objective)."""
     base = load_campaign(campaign_file)
     lines = [
         f"## Each controller tuned with the same budget ({budget} runs)",
@@ -65,17 +79,25 @@ def tunings(campaign_file: Path, budget: int, out: Path) -> tuple[list[str], str
         "|---|---|---|---|",
     ]
     best, score = "", math.inf
-    for kind, fields in FIELDS.items():
-        c = dataclasses.replace(base, fixed={**base.fixed, "controller.kind": kind})
-        t0 = time.perf_counter()
-        r = tune(c, fields, budget, out / kind, seed=0, quiet=True)
-        print(f"{kind}: tuned in {time.perf_counter() - t0:.0f} s", flush=True)
+    jobs = [(base, name, budget, out) for name in VARIANTS]
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:  # one tuning per core
+        results = list(pool.map(_tune_variant, jobs))
+    for name, r in zip(VARIANTS, results):
         values = ", ".join(f"`{k.split('.', 1)[1]}` {v:.4g}" for k, v in r.tuned.items())
         (ts, tc), (hs, hc) = r.training["tuned"], r.held_out["tuned"]
-        lines.append(f"| {kind} | {values} | {rate(ts, c.runs)}, {tc:.3g} | {rate(hs, c.runs)}, {hc:.3g} |")
-        if objective(ts, tc, c.runs) < score:
-            best, score = kind, objective(ts, tc, c.runs)
+        lines.append(f"| {name} | {values} | {rate(ts, base.runs)}, {tc:.3g} | {rate(hs, base.runs)}, {hc:.3g} |")
+        if objective(ts, tc, base.runs) < score:
+            best, score = name, objective(ts, tc, base.runs)
     return lines + ["", f"Best on the training draws: **{best}** (`{out.name}/{best}/tuned.toml`).", ""], best
+
+
+def _tune_variant(job):
+    base, name, budget, out = job
+    sets, fields = VARIANTS[name]
+    t0 = time.perf_counter()
+    r = tune(dataclasses.replace(base, fixed={**base.fixed, **sets}), fields, budget, out / name, seed=0, quiet=True)
+    print(f"{name}: tuned in {time.perf_counter() - t0:.0f} s", flush=True)
+    return r
 
 
 def goal_rows(scenario: Path, plants: tuple[str, ...] = ("mujoco", "analytic")) -> list[str]:
@@ -138,7 +160,7 @@ HEADER = """# GENERATED by `make lab-rotor` (scripts/lab_rotor.py) from {source}
 """
 
 
-def write_scenario(kind: str, tuned_dir: Path, campaign_file: Path, path: Path) -> None:
+def write_scenario(variant: str, tuned_dir: Path, campaign_file: Path, path: Path) -> None:
     """scenarios/lab_rotor.toml from the best tuning: the tuning's base, [set] and tuned values, on the
     MuJoCo plant by default, the controller's model named (so that --model moves the plant only)."""
     from smpid_mujoco.config import dict_to_toml, nested
@@ -146,7 +168,8 @@ def write_scenario(kind: str, tuned_dir: Path, campaign_file: Path, path: Path) 
 
     c = load_campaign(campaign_file)
     # the tuning's base, [set], controller and tuned values, from rest (the tuning drew the pose about it)
-    fixed = {**c.fixed, "controller.kind": kind, "initial.yaw": 0.0, "initial.pitch": 0.0, **_read_tuned(tuned_dir)}
+    sets = VARIANTS[variant][0]
+    fixed = {**c.fixed, **sets, "initial.yaw": 0.0, "initial.pitch": 0.0, **_read_tuned(tuned_dir)}
     fixed.pop("plant.kind", None)
     data = scenario_data(c.base, [nested(fixed)], option="lab-rotor")
     data["name"] = "lab-rotor"

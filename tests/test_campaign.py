@@ -2,6 +2,7 @@
 serial run of their scenario, the same table from every engine (a real Dask scheduler and two workers
 started here), resuming after kill -9, and bad campaign files refused before anything is written."""
 
+import dataclasses
 import math
 import os
 import re
@@ -565,20 +566,55 @@ def test_the_default_engine_is_the_batch_engine_where_the_runs_are_lanes(tmp_pat
 
 
 def test_the_fair_study_runs_reduced(tmp_path):
-    """scripts/fair_study.py (make fair-study) reduced: three controllers tuned with the same small budget
-    on 4 training cases, judged on 6 fresh ones; each row's rates are fractions of 6 runs."""
+    """scripts/fair_study.py (make fair-study) reduced: every variant tuned with the same small budget on 4
+    training cases, judged on 6 fresh ones, on the ideal-sensor and the lab-sensor robustness campaigns
+    (5 s runs); the estimators' variants only where rates are estimated; each rate a fraction of 6 runs."""
     sys.path.insert(0, str(ROOT / "scripts"))
-    from fair_study import study
+    from fair_study import figure, study
 
-    text = (ROOT / "campaigns" / "robustness.toml").read_text().replace("[set]\n", "[set]\nrun.duration = 5.0\n")
-    (tmp_path / "robustness.toml").write_text(text.replace("settle_by = 15.0", "settle_by = 4.0"))
-    lines = study(tmp_path / "robustness.toml", 2 * 12 * 4, 4, 6, tmp_path / "work")
-    rows = [line for line in lines if line.startswith("| ") and not line.startswith("| controller")]
-    assert [r.split(" | ")[0] for r in rows] == ["| smpid", "| fixed-gains", "| pid"]
+    for name in ("robustness.toml", "robustness_lab.toml"):
+        text = (ROOT / "campaigns" / name).read_text().replace("[set]\n", "[set]\nrun.duration = 5.0\n")
+        (tmp_path / name).write_text(text.replace("settle_by = 15.0", "settle_by = 4.0"))
+    conditions = {"ideal": ("robustness.toml", False, 1), "lab": ("robustness_lab.toml", True, 1)}
+    lines = study(2 * 12 * 4, 4, 6, tmp_path / "work", workers=1, conditions=conditions, folder=tmp_path)
+    rows = [line for line in lines if line.startswith("| ") and not line.startswith("| variant")]
+    ideal = ["| smpid", "| smpid-bl", "| fixed-gains", "| pid"]
+    assert [r.split(" | ")[0] for r in rows] == ideal + ideal + ["| smpid-kalman", "| smpid-eso"]
     for r in rows:
-        for cell in r.split(" | ")[3:5]:
+        for cell in r.split(" | ")[2:4]:
             percent = float(cell.split(" %")[0])
             assert any(abs(percent - 100 * k / 6) < 0.06 for k in range(7)), r
+    figure("\n".join(lines), tmp_path / "fair.png")
+    assert (tmp_path / "fair.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "section, variant",
+    [("±20 % uncertainty, ideal sensors", "pid"), ("±20 % uncertainty, lab sensors and delay", "smpid-bl"),
+     ("±20 % uncertainty, lab sensors and delay", "smpid-kalman")],
+)  # fmt: skip
+def test_the_fair_study_figures_recompute_on_fewer_fresh_draws(section, variant):
+    """results/study/fair.md's held-out rate of a tuned variant lies in the 95 % interval of the same
+    variant (its printed tuned values) judged on the first 100 of the same fresh draws."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from fair_study import CONDITIONS, VARIANTS
+
+    from smpid_mujoco.campaign.report import wilson
+    from smpid_mujoco.campaign.run import run_rows
+
+    text = (ROOT / "results" / "study" / "fair.md").read_text()
+    block = text[text.index(f"## {section} ") :].split("\n## ")[0]
+    row = next(line for line in block.splitlines() if line.startswith(f"| {variant} |")).split(" | ")
+    values = {f"controller.{n}" if not n.startswith("sensors.") else n: float(v)
+              for n, v in (pair.rsplit(" ", 1) for pair in row[1].split(", "))}  # fmt: skip
+    published = float(row[3].split(" %")[0]) / 100
+    full = load_campaign(ROOT / "campaigns" / CONDITIONS[section][0])
+    grid = {k: v for k, v in full.grid.items() if k != "controller.kind"}
+    c = dataclasses.replace(full, grid=grid, cases=100, seed=full.seed + 1,
+                            fixed={**full.fixed, **VARIANTS[variant][0], **values})  # fmt: skip
+    k = sum(bool(r["success"]) for r in run_rows(c, range(c.runs), batch=True))
+    lo, hi = wilson(k, c.runs)
+    assert lo <= published <= hi, (k, published)
 
 
 def test_a_dir_swept_by_other_code_is_not_resumed(tmp_path):

@@ -29,9 +29,9 @@ def _best_objective(kind: str) -> float:
 
 def test_the_shipped_scenario_is_the_best_tuning_written_out(tmp_path):
     # the tunings' budgets are equal (the fair comparison) and the best on the training draws is shipped
-    budgets = {json.loads((RESULTS / k / "tune.json").read_text())["budget"] for k in lab_rotor.FIELDS}
+    budgets = {json.loads((RESULTS / k / "tune.json").read_text())["budget"] for k in lab_rotor.VARIANTS}
     assert budgets == {2268}
-    best = min(lab_rotor.FIELDS, key=_best_objective)
+    best = min(lab_rotor.VARIANTS, key=_best_objective)
     lab_rotor.write_scenario(best, RESULTS / best, ROOT / "campaigns" / "lab_rotor_tuning.toml", tmp_path / "s.toml")
     assert (tmp_path / "s.toml").read_text() == (ROOT / "scenarios" / "lab_rotor.toml").read_text()
 
