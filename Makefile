@@ -37,11 +37,12 @@ conditions: $(VENV)/.installed-plots
 	$(BIN)/python scripts/conditions.py --out results
 
 $(VENV)/.installed-study: pyproject.toml $(LOCK) | $(BIN)/python
-	$(BIN)/python -m pip install --quiet $(PIN) -e '.[plots,batch]'
+	$(BIN)/python -m pip install --quiet $(PIN) -e '.[plots,batch,campaign]'
 	touch $@ $(VENV)/.installed $(VENV)/.installed-plots
 
 # The campaign study of docs/campaigns.md: the paper's law against two baselines, 3,000 runs each, into results/
-# (both on the default engine: every run a lane of the compiled batch kernel, the batch extra)
+# (both on the default engine: every run a lane of the compiled batch kernel, the batch extra); then every
+# controller tuned alike (fair-study, ≈ 18 min) and lab-rotor (its tunings resumed from results/lab_rotor/)
 study: $(VENV)/.installed-study
 	$(BIN)/smpid-mujoco sweep campaigns/robustness.toml --out results/robustness
 	$(BIN)/smpid-mujoco sweep campaigns/published_models.toml --out results/published_models
@@ -49,10 +50,12 @@ study: $(VENV)/.installed-study
 	for c in robustness published_models; do cp results/$$c/summary.md results/study/$$c.md; \
 		cp results/$$c/summary.png results/study/$$c.png; done
 	$(BIN)/python scripts/study_facts.py --results results --out results/study/facts.md
+	$(BIN)/python scripts/fair_study.py --out results/study/fair.md
+	$(BIN)/python scripts/lab_rotor.py --out results/lab_rotor
 
 # The robustness study with every controller tuned by smpid-mujoco tune, the same budget each, judged on
 # held-out draws: results/study/fair.md
-fair-study: $(VENV)/.installed-test
+fair-study: $(VENV)/.installed-study
 	$(BIN)/python scripts/fair_study.py --out results/study/fair.md
 
 # lab-rotor: the PID and the paper's law each tuned with the same budget for the voltage-limited TRMS under the
