@@ -139,8 +139,7 @@ def uncertainty(cases: int, work: Path) -> list[str]:
     return [
         "## ±20 % plant uncertainty (`campaigns/lab_rotor.toml`, standard model, the controller's model nominal)",
         "",
-        f"{cases} fresh draws (seed {c.seed}): success **{rate(success.mean(), success.size)}** "
-        "(target of issue 23: ≥ 90 %).",
+        f"{cases} fresh draws (seed {c.seed}): success **{rate(success.mean(), success.size)}** (aimed at: ≥ 90 %).",
         "",
     ]
 
