@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from smpid_mujoco.campaign import load_campaign
-from smpid_mujoco.campaign.report import wilson
+from smpid_mujoco.campaign.report import rate_text
 from smpid_mujoco.campaign.run import run_rows
 from smpid_mujoco.campaign.tune import tune
 from smpid_mujoco.outputs import Output
@@ -66,11 +66,6 @@ CONDITIONS = {
     "±20 % uncertainty, lab sensors and delay": ("robustness_lab.toml", True, 1),
     "the published models, lab sensors and delay": ("published_models.toml", True, 3),
 }
-
-
-def rate(success: float, n: int) -> str:
-    lo, hi = wilson(round(success * n), n)
-    return f"{100 * success:.1f} % ({100 * lo:.1f}–{100 * hi:.1f})"
 
 
 def _judge(campaign, values: dict) -> tuple[np.ndarray, list]:
@@ -129,10 +124,11 @@ def study(budget: int, train_cases: int, cases: int, work: Path, workers: int = 
         for _, name, fields, tuned, judged, labels, _ in rows:
             values = ", ".join(f"{f.name.removeprefix('controller.')} {tuned[f.name]:.3g}" for f in fields)
             (b, _), (t, grid) = judged
-            line = f"| {name} | {values} | {rate(b.mean(), b.size)} | {rate(t.mean(), t.size)} |"
+            line = f"| {name} | {values} | {rate_text(b.mean(), b.size)} | {rate_text(t.mean(), t.size)} |"
             if per_model:
                 grid = np.array(grid)
-                line += "".join(f" {rate(t[grid == j].mean(), int((grid == j).sum()))} |" for j in range(len(labels)))
+                for j in range(len(labels)):
+                    line += f" {rate_text(t[grid == j].mean(), int((grid == j).sum()))} |"
             lines.append(line)
         lines.append("")
     return lines

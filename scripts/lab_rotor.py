@@ -30,7 +30,7 @@ import numpy as np
 
 from smpid_mujoco import load_scenario, simulate
 from smpid_mujoco.campaign import load_campaign
-from smpid_mujoco.campaign.report import wilson
+from smpid_mujoco.campaign.report import rate_text
 from smpid_mujoco.campaign.run import judge
 from smpid_mujoco.campaign.tune import objective, tune
 from smpid_mujoco.outputs import Output
@@ -59,11 +59,6 @@ VARIANTS = {
 }
 
 
-def rate(success: float, n: int) -> str:
-    lo, hi = wilson(round(success * n), n)
-    return f"{100 * success:.1f} % ({100 * lo:.1f}–{100 * hi:.1f})"
-
-
 def tunings(campaign_file: Path, budget: int, out: Path, workers: int = 2) -> tuple[list[str], str]:
     """Tune every variant of VARIANTS into out/<name> (``workers`` at once); the table and the best variant
     (by the training objective)."""
@@ -85,7 +80,8 @@ def tunings(campaign_file: Path, budget: int, out: Path, workers: int = 2) -> tu
     for name, r in zip(VARIANTS, results):
         values = ", ".join(f"`{k.split('.', 1)[1]}` {v:.4g}" for k, v in r.tuned.items())
         (ts, tc), (hs, hc) = r.training["tuned"], r.held_out["tuned"]
-        lines.append(f"| {name} | {values} | {rate(ts, base.runs)}, {tc:.3g} | {rate(hs, base.runs)}, {hc:.3g} |")
+        training, held_out = f"{rate_text(ts, base.runs)}, {tc:.3g}", f"{rate_text(hs, base.runs)}, {hc:.3g}"
+        lines.append(f"| {name} | {values} | {training} | {held_out} |")
         if objective(ts, tc, base.runs) < score:
             best, score = name, objective(ts, tc, base.runs)
     return lines + ["", f"Best on the training draws: **{best}** (`{out.name}/{best}/tuned.toml`).", ""], best
@@ -139,7 +135,8 @@ def uncertainty(cases: int, work: Path) -> list[str]:
     return [
         "## ±20 % plant uncertainty (`campaigns/lab_rotor.toml`, standard model, the controller's model nominal)",
         "",
-        f"{cases} fresh draws (seed {c.seed}): success **{rate(success.mean(), success.size)}** (aimed at: ≥ 90 %).",
+        f"{cases} fresh draws (seed {c.seed}): success **{rate_text(success.mean(), success.size)}** "
+        "(aimed at: ≥ 90 %).",
         "",
     ]
 

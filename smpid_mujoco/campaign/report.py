@@ -43,6 +43,12 @@ def wilson(successes: int, n: int) -> tuple[float, float]:
     return (low, high)
 
 
+def rate_text(success: float, n: int) -> str:
+    """A success rate of n runs with its 95 % Wilson interval, as the tables print it: "42.6 % (39.6–45.7)"."""
+    lo, hi = wilson(round(success * n), n)
+    return f"{100 * success:.1f} % ({100 * lo:.1f}–{100 * hi:.1f})"
+
+
 def quantile_with_interval(values: np.ndarray, q: float) -> tuple[float, float, float]:
     """(estimate, low, high): the q-quantile of ``values`` and its distribution-free 95 % interval."""
     x = np.sort(np.asarray(values, dtype=float))

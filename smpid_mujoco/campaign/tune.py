@@ -38,7 +38,7 @@ from ..config import dict_to_toml, nested
 from ..errors import InputError
 from ..outputs import Output
 from ..scenarios import controller_model, scenario_data
-from .report import wilson
+from .report import rate_text
 from .run import run_rows
 from .spec import Campaign, load_campaign
 
@@ -276,11 +276,6 @@ def _tuned_toml(campaign: Campaign, tuned: dict) -> str:
     return head + dict_to_toml(data)
 
 
-def _rate(success: float, runs: int) -> str:
-    lo, hi = wilson(round(success * runs), runs)
-    return f"{100 * success:.1f} % ({100 * lo:.1f}–{100 * hi:.1f})"
-
-
 def report(r: TuneResult, campaign: Campaign, held_out_seed: int, per_generation: int, generations: int) -> str:
     runs = campaign.runs
     lines = [
@@ -299,8 +294,8 @@ def report(r: TuneResult, campaign: Campaign, held_out_seed: int, per_generation
         "",
         "| values | training draws (seed " + f"{campaign.seed}) | held-out draws (seed {held_out_seed}) |",
         "|---|---|---|",
-        f"| base | {_rate(r.training['base'][0], runs)} | {_rate(r.held_out['base'][0], runs)} |",
-        f"| tuned | {_rate(r.training['tuned'][0], runs)} | {_rate(r.held_out['tuned'][0], runs)} |",
+        f"| base | {rate_text(r.training['base'][0], runs)} | {rate_text(r.held_out['base'][0], runs)} |",
+        f"| tuned | {rate_text(r.training['tuned'][0], runs)} | {rate_text(r.held_out['tuned'][0], runs)} |",
         "",
         "Success (95 % Wilson interval) by the campaign's [success] rule. Best success so far against evaluations:",
         "",
