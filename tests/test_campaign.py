@@ -617,6 +617,27 @@ def test_the_fair_study_figures_recompute_on_fewer_fresh_draws(section, variant)
     assert lo <= published <= hi, (k, published)
 
 
+def test_the_docs_quote_the_fair_study_as_it_is():
+    """docs/campaigns.md's table of the tuned study holds fair.md's held-out rates, cell for cell."""
+    sections = (ROOT / "results" / "study" / "fair.md").read_text().split("\n## ")[1:]
+    tuned = {}
+    for j, block in enumerate(sections):
+        for row in block.splitlines():
+            if row.startswith("| ") and not row.startswith("| variant"):
+                cells = row.split(" | ")
+                tuned[cells[0][2:], j] = cells[3].strip(" |")
+    docs = (ROOT / "docs" / "campaigns.md").read_text()
+    rows = docs[docs.index("| variant | ±20 % uncertainty, ideal sensors") :].splitlines()[2:8]
+    quoted = 0
+    for row in rows:
+        cells = [c.strip().replace("**", "") for c in row.strip("|").split("|")]
+        for j, cell in enumerate(cells[1:4]):
+            if cell != "—":
+                assert cell == tuned[cells[0].removesuffix(" (sgn)"), j], row
+                quoted += 1
+    assert quoted == len(tuned) == 16
+
+
 def test_a_dir_swept_by_other_code_is_not_resumed(tmp_path):
     """The resume key holds the package's code (resources.code_fingerprint): the same sources in another
     place resume a DIR, an edited module does not — it is refused, one line, exit 2, the shards kept."""

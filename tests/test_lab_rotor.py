@@ -63,3 +63,13 @@ def test_the_uncertainty_campaign_recomputes_its_first_cases(tmp_path):
     np.testing.assert_allclose(a, b, rtol=1e-9, equal_nan=True)
     rate = np.mean(stored["success"])
     assert f"success **{100 * rate:.1f} %" in (RESULTS / "summary.md").read_text()
+
+
+def test_the_docs_quote_the_study_as_it_is():
+    # docs/results.md's lab-rotor tables are summary.md's, row for row, and its rate is the summary's
+    summary = (RESULTS / "summary.md").read_text()
+    docs = (ROOT / "docs" / "results.md").read_text()
+    rows = [r for r in summary.splitlines() if r.startswith("| ") and not r.startswith("|---")]
+    assert len(rows) == 2 + 4 + 6 and all(r in docs.splitlines() for r in rows)
+    rate = summary.split("success **")[1].split("**")[0]
+    assert f"**{rate}**" in docs
