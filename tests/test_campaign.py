@@ -590,7 +590,8 @@ def test_the_fair_study_runs_reduced(tmp_path):
 
 @pytest.mark.parametrize(
     "section, variant",
-    [("±20 % uncertainty, ideal sensors", "pid"), ("±20 % uncertainty, lab sensors and delay", "smpid-bl"),
+    [("±20 % uncertainty, ideal sensors", "pid"), ("±20 % uncertainty, ideal sensors", "smpid"),
+     ("±20 % uncertainty, lab sensors and delay", "smpid-bl"),
      ("±20 % uncertainty, lab sensors and delay", "smpid-kalman")],
 )  # fmt: skip
 def test_the_fair_study_figures_recompute_on_fewer_fresh_draws(section, variant):
