@@ -32,7 +32,7 @@ from smpid_mujoco import load_scenario, simulate
 from smpid_mujoco.campaign import load_campaign
 from smpid_mujoco.campaign.report import rate_text
 from smpid_mujoco.campaign.run import judge
-from smpid_mujoco.campaign.tune import objective, tune
+from smpid_mujoco.campaign.tune import objective, tune, tuned_values
 from smpid_mujoco.outputs import Output
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -165,7 +165,7 @@ def write_scenario(variant: str, tuned_dir: Path, campaign_file: Path, path: Pat
     c = load_campaign(campaign_file)
     # the tuning's base, [set], controller and tuned values, from rest (the tuning drew the pose about it)
     sets = VARIANTS[variant][0]
-    fixed = {**c.fixed, **sets, "initial.yaw": 0.0, "initial.pitch": 0.0, **_read_tuned(tuned_dir)}
+    fixed = {**c.fixed, **sets, "initial.yaw": 0.0, "initial.pitch": 0.0, **tuned_values(tuned_dir)}
     fixed.pop("plant.kind", None)
     data = scenario_data(c.base, [nested(fixed)], option="lab-rotor")
     data["name"] = "lab-rotor"
@@ -177,13 +177,6 @@ def write_scenario(variant: str, tuned_dir: Path, campaign_file: Path, path: Pat
     del data["params"]  # the plant's model's published values, whichever --model names
     text = HEADER.format(source=f"{tuned_dir.parent.name}/{tuned_dir.name}/tune.json") + dict_to_toml(data)
     Output(path, "--scenario").write_text(text)
-
-
-def _read_tuned(tuned_dir: Path) -> dict:
-    import json
-
-    rows = [json.loads(line) for line in (tuned_dir / "evaluations.jsonl").read_text().splitlines() if line.strip()]
-    return min(rows, key=lambda e: e["objective"])["values"]  # what tune() chose (its best evaluated)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -8,7 +8,7 @@ import pytest
 from conftest import one_line_error, run_cli
 
 from smpid_mujoco.campaign import load_campaign, sweep
-from smpid_mujoco.campaign.tune import tune
+from smpid_mujoco.campaign.tune import tune, tuned_values
 from smpid_mujoco.scenarios import load
 
 pytest.importorskip("scipy")
@@ -57,6 +57,7 @@ def test_a_tuning_is_reproducible_and_resumes_where_it_stopped(campaign_file, tu
     log.write_text("\n".join(lines[:3]) + "\n" + lines[3][:20])
     resumed = tune(campaign_file, FIELDS, BUDGET, tmp_path / "a", seed=3, quiet=True)
     assert resumed.tuned == tuned.tuned and resumed.evaluations == tuned.evaluations
+    assert tuned_values(tmp_path / "a") == tuned.tuned  # what the directory says it chose
     assert len([json.loads(x) for x in log.read_text().splitlines()[:3]]) == 3
     other = tune(campaign_file, FIELDS, BUDGET, tmp_path / "b", seed=4, quiet=True)
     assert other.evaluations[1]["values"] != tuned.evaluations[1]["values"]  # the seed decides the candidates

@@ -227,8 +227,7 @@ def tune(
     finally:
         if bar is not None:
             bar.close()
-    best = min(evaluations, key=lambda e: e["objective"])  # the best evaluated (DE's own best is among them)
-    tuned = best["values"]
+    tuned = best_of(evaluations)  # the best evaluated (DE's own best is among them)
     base_values = {fl.name: fl.base for fl in fields}
     fresh_draws = dataclasses.replace(campaign, seed=held_out_seed)
     training = dict(zip(("base", "tuned"), evaluate(campaign, [base_values, tuned])))
@@ -247,6 +246,17 @@ def _check_asked(path: Path, asked: dict) -> None:
             raise InputError("--out", f"{path.parent} holds another tuning (see its tune.json); give another directory")
         return
     _write(path, text)
+
+
+def best_of(evaluations) -> dict:
+    """The values of the evaluation with the lowest objective (the first such, in the order evaluated): what
+    a tuning chose. ``tuned_values(DIR)`` reads it back from a tuning's directory."""
+    return min(evaluations, key=lambda e: e["objective"])["values"]
+
+
+def tuned_values(out: str | os.PathLike) -> dict:
+    """The values a tuning into ``out`` chose, from its ``evaluations.jsonl`` (in the order written)."""
+    return best_of(_read_log(Path(out) / "evaluations.jsonl").values())
 
 
 def _read_log(path: Path) -> dict:
