@@ -208,8 +208,19 @@ def test_the_batch_engine_on_mujoco_gives_the_serial_table(tmp_path):
 
 
 def test_dask_without_an_address_starts_and_stops_its_own_local_cluster(tmp_path):
+    import socket
+    import warnings
+
     c = load_campaign(write(tmp_path, cases=3, shard=2))
-    table = sweep(c, tmp_path / "dask", engine_name="dask", workers=1, quiet=True, report=False).table
+    # another cluster's HTTP port (distributed's default, 8787) taken: ours picks a free one, no warning
+    with socket.socket() as taken, warnings.catch_warnings():
+        try:
+            taken.bind(("127.0.0.1", 8787))
+            taken.listen()
+        except OSError:  # already taken by something else: the same situation
+            pass
+        warnings.simplefilter("error", UserWarning)
+        table = sweep(c, tmp_path / "dask", engine_name="dask", workers=1, quiet=True, report=False).table
     assert table.equals(sweep(c, tmp_path / "serial", engine_name="serial", quiet=True, report=False).table)
 
 

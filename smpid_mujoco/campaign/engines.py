@@ -139,7 +139,10 @@ def dask(
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
-            dashboard_address=None,
+            # the scheduler's HTTP server (its health routes) starts even without a dashboard, on :8787 by
+            # default: a free loopback port instead, so that two local clusters on one machine never collide
+            dashboard_address="127.0.0.1:0",
+            scheduler_kwargs={"dashboard": False},
             silence_logs=logging.CRITICAL,  # a worker's heartbeat racing the shutdown logged a traceback
         )
         client = Client(cluster)
