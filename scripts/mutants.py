@@ -176,6 +176,20 @@ MUTANTS = [
     ),
     (
         M + "kernels/actuation.py",
+        "    return B1 * rate + B2 * coulomb(0, 1.0, rate)\n",
+        "    return B1 * rate - B2 * coulomb(0, 1.0, rate)\n",
+        "friction feed-forward's Coulomb term with the wrong sign",
+        "test_controller_model",
+    ),
+    (
+        M + "kernels/actuation.py",
+        "        m_pitch = m_pitch + friction * friction_moment(B1_pitch, B2_pitch, rate_pitch)\n",
+        "        m_pitch = m_pitch + friction * friction_moment(B1_pitch, B2_pitch, rate_yaw)\n",
+        "pitch's friction feed-forward at the yaw reference's rate",
+        "test_controller_model",
+    ),
+    (
+        M + "kernels/actuation.py",
         "u = (tau + lag / tc * (tau_wanted - tau)) / gain if tc > 0.0 else tau_wanted / gain",
         "u = (tau + tc / lag * (tau_wanted - tau)) / gain if tc > 0.0 else tau_wanted / gain",
         "motor-lag compensation T/Tc inverted",

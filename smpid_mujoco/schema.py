@@ -241,6 +241,14 @@ class ControllerConfig:
         doc="cancel the main rotor's predicted cross-reaction on yaw (standard: MR of its lead-lag; an "
         "identified model: all its equations predict on yaw but the tail rotor)",
     )
+    friction_feedforward: float = setting(
+        0.0,
+        "1",
+        "add this fraction of the model's friction moment at the reference rate to each axis's command "
+        "(standard: B1 xd' + B2 sgn(xd')); 0 = off, 1 = all of it",
+        ge=0.0,
+        le=1.0,
+    )
     motor_lag_compensation: float = setting(
         0.0,
         "s",
@@ -523,6 +531,17 @@ class Scenario:
             )
         if belief.name == "standard" and self.plant.actuation == "rotor":
             _check_split_lags(belief.params, "controller.model.params")
+        if self.plant.kind == "second-order" and self.controller.friction_feedforward:
+            raise InputError(
+                "controller.friction_feedforward",
+                "is the standard model's friction moment; the second-order plant has none: it must be 0",
+            )
+        if belief.name != "standard" and self.controller.friction_feedforward:
+            raise InputError(
+                "controller.friction_feedforward",
+                f"is the standard model's friction (B1, B2); with controller.model.name = {belief.name} it must "
+                "be 0 (or set controller.model.name = standard)",
+            )
 
     def _check_identified_model(self) -> None:
         """What an identified model has: an analytic and a MuJoCo form (its rigid-body form), motor voltages."""

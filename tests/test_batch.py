@@ -43,6 +43,13 @@ COMPILED_OPTIONS = {
         "controller": {"gravity_feedforward": True, "cross_reaction_feedforward": True, "motor_lag_compensation": 0.3}
     },
     "prefiltered-set-points": {"reference": {"yaw": {"prefilter": 1.0}, "pitch": {"prefilter": 5.0}}},
+    "friction-feedforward+moving-references": {
+        "controller": {"friction_feedforward": 0.7, "gravity_feedforward": True},
+        "reference": {
+            axis: {"waveform": "square", "amplitude": 0.1, "period": 2.0, "max_rate": 0.3, "max_accel": 1.0}
+            for axis in ("yaw", "pitch")
+        },
+    },
     "pid+anti-windup": {"controller": {"kind": "pid", "yaw": {"conditional_integration": True}}},
     "the-trms-rotor-configuration": {
         "controller": {

@@ -147,3 +147,61 @@ def test_the_run_records_both_tables_and_bad_beliefs_name_their_field():
         with pytest.raises(InputError) as err:
             load("paper", [change])
         assert err.value.field == field, (change, str(err.value))
+
+
+# Feasible moves on both axes (rate- and acceleration-limited square waves) from on the reference, torque actuation,
+# ideal sensors, every model-based feed-forward on: what is left for feedback is the friction the moves meet.
+FRICTION_MOVES = {
+    "plant": {"actuation": "torque"},
+    "run": {"duration": 12.0},
+    "initial": {"yaw": 0.2, "pitch": 0.1},
+    "controller": {
+        "kind": "pid",
+        "gravity_feedforward": True,
+        "cross_reaction_feedforward": True,
+        "yaw": {"pid_bandwidth": 3.0},
+        "pitch": {"pid_bandwidth": 3.0},
+    },
+    "reference": {
+        axis: {"waveform": "square", "offset": 0.0, "amplitude": a, "period": 8.0, "max_rate": a, "max_accel": 0.5}
+        for axis, a in (("yaw", 0.2), ("pitch", 0.1))
+    },
+}
+
+
+def _max_errors(*changes) -> tuple[float, float]:
+    run = simulate(load("paper", [FRICTION_MOVES, *changes]))
+    return float(np.abs(run["yaw_ref"] - run["yaw"]).max()), float(np.abs(run["pitch_ref"] - run["pitch"]).max())
+
+
+@pytest.mark.parametrize("plant, bound", [("analytic", 2e-4), ("mujoco", 2e-3)])
+def test_the_friction_feedforward_makes_a_believed_plant_track_its_moves_exactly(plant, bound):
+    """With the belief equal to the plant, the reference's own acceleration (the law's xd'') and the friction
+    its rate meets (B1 xd' + B2 sgn xd') fed forward, the analytic plant follows the moves to within the
+    couplings left (Coriolis, the varying yaw inertia): 7e-5 rad where without the friction feed-forward the
+    yaw error reaches 0.05 rad (the Coulomb and viscous moments, 0.01 + 0.02 N*m, against a 3 rad/s loop).
+    MuJoCo's frictionloss is not the analytic sgn law at each reversal: 6e-4. Half the feed-forward leaves 0.62 of
+    the error; the belief's friction is what it reads (a belief without friction is no feed-forward)."""
+    kind = {"plant": {"kind": plant}}
+    full = _max_errors(kind, {"controller": {"friction_feedforward": 1.0}})
+    none = _max_errors(kind)
+    half = _max_errors(kind, {"controller": {"friction_feedforward": 0.5}})
+    assert max(full) < bound
+    assert none[0] > 0.04
+    assert 0.4 * none[0] < half[0] < 0.7 * none[0]  # not 0.5: the plant's rate and the reference's differ in sign
+    if plant == "analytic":
+        frictionless_belief = {"controller": {"friction_feedforward": 1.0, "model": {"params": {
+            "B1_yaw": 0.0, "B2_yaw": 0.0, "B1_pitch": 0.0, "B2_pitch": 0.0}}}}  # fmt: skip
+        assert _max_errors(kind, frictionless_belief) == none
+
+
+def test_the_friction_feedforward_is_the_standard_models():
+    from smpid_mujoco.errors import InputError
+
+    for change, said in (
+        ({"controller": {"model": {"name": "rotondo2013"}}, "plant": {"actuation": "rotor"}}, "rotondo2013"),
+        ({"plant": {"kind": "second-order"}}, "second-order"),
+    ):
+        with pytest.raises(InputError) as err:
+            load("paper", [{"controller": {"friction_feedforward": 0.5}}, change])
+        assert err.value.field == "controller.friction_feedforward" and said in str(err.value)

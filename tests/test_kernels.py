@@ -202,11 +202,13 @@ def test_the_actuation_mujoco_inputs_and_episode_kernels_compiled_are_the_plain_
     actuate = jit(actuation.actuate)
     assert actuate is not actuation.actuate  # numba is installed: two implementations compared
     for kind in ("torque", "rotor"):
-        for gravity, cross, tc in ((False, False, 0.0), (True, True, 0.0), (True, True, 0.3), (False, True, 0.5)):
+        for gravity, cross, tc, fr in ((False, False, 0.0, 0.0), (True, True, 0.0, 1.0), (True, True, 0.3, 0.4),
+                                       (False, True, 0.5, 0.0)):  # fmt: skip
             row = make_actuation(kind, TRMSParams(), 0.02, 0.07, gravity=gravity, cross_reaction=cross,
-                                 lag_compensation=tc).row  # fmt: skip
+                                 lag_compensation=tc, friction=fr).row  # fmt: skip
             for _ in range(50):
-                args = (*(float(v) for v in rng.normal(0, 60, 2)), float(rng.uniform(-1, 1)),
+                args = (*(float(v) for v in rng.normal(0, 60, 2)), float(rng.uniform(-1, 1)),  # v, pitch
+                        *(float(v) for v in rng.normal(0, 0.1, 2)),  # the references' rates
                         *(float(v) for v in rng.normal(0, 1, 4)))  # fmt: skip
                 assert actuate(row, *args) == actuation.actuate(row, *args), (kind, gravity, cross, tc)
     inputs = jit(mujoco_inputs.inputs)

@@ -12,10 +12,15 @@ step, kept apart from both, makes the conversion:
   is a static inversion: the motor lag (T11/T10 = 1.1 s, T21/T20 = 1 s in the
   standard parameter set) is left to the controller.
 
-Two model-based feed-forwards, off by default (the paper has neither), add to
+Model-based feed-forwards, off by default (the paper has none), add to
 the commanded moments what the parameter set predicts the plant needs:
 
 - gravity: + Mg*sin(pitch) on pitch, from the measured pitch;
+- friction: + f (B1 xd' + B2 sgn(xd')) on each axis, the fraction f
+  (``friction_feedforward``) of the viscous and Coulomb friction the reference's
+  motion xd' meets (two-degree-of-freedom friction compensation: Armstrong-Helouvry,
+  Dupont & Canudas de Wit, Automatica 30(7), 1994, sec. 5.2, feed-forward on the
+  desired velocity); 0 where the reference holds, so a hold is left to feedback;
 - cross-reaction: + MR on yaw, MR predicted by running the standard model's
   lead-lag kc (T0 s + 1)/(Tp s + 1) on the main rotor value that the main input
   of this very step implies (torque: the inverse moment curve, so MR jumps with
@@ -132,6 +137,7 @@ class _Actuation:
         dt: float = 1e-3,
         initial: InitialState = InitialState(),
         lag_compensation: float = 0.0,
+        friction: float = 0.0,
     ):
         self.params = params
         self.inertia_yaw = inertia_yaw
@@ -147,7 +153,8 @@ class _Actuation:
             rotor=float(self.rotor_mode), iy=inertia_yaw, ip=inertia_pitch, gravity=float(gravity), Mg=p.Mg,
             a1=p.a1, b1=p.b1, a2=p.a2, b2=p.b2, main_gain=mm.gain, tail_gain=tm.gain, u_max=p.u_max, tc=self.tc,
             main_lag=mm.lag, main_decay=mm.decay, tail_lag=tm.lag, tail_decay=tm.decay, cross=float(cr is not None),
-            kc=p.kc, T0=p.T0, Tp=p.Tp,
+            kc=p.kc, T0=p.T0, Tp=p.Tp, friction=friction, B1_yaw=p.B1_yaw, B2_yaw=p.B2_yaw, B1_pitch=p.B1_pitch,
+            B2_pitch=p.B2_pitch,
         )  # fmt: skip
         if cr is not None:
             values.update(cr_motor_decay=cr.motor_decay, cr_lag_decay=cr.lag_decay, cr_motor_mean=cr.motor_mean,
@@ -155,17 +162,22 @@ class _Actuation:
         self.row = tuple(float(values.get(name, 0.0)) for name in kernel.ROW)
         # (main motor's tau, tail motor's tau, cross-reaction tau1, its lag L): what the kernel carries
         self.state = (mm.tau, tm.tau, cr.tau1 if cr else 0.0, cr.lag if cr else 0.0)
-        self.plain = not (self.rotor_mode or gravity or cr is not None)  # the paper's case: u = I v
+        self.plain = not (self.rotor_mode or gravity or cr is not None or friction)  # the paper's case: u = I v
 
     def pitch_moment(self, v_pitch: float, pitch: float) -> float:
         m = self.inertia_pitch * v_pitch
         return m + self.params.Mg * math.sin(pitch) if self.gravity else m
 
-    def apply(self, v_yaw: float, v_pitch: float, pitch: float = 0.0) -> tuple[float, float, bool, bool]:
-        """kernels.actuation.actuate: (u_tail, u_main, tail saturated, main saturated), the state advanced."""
+    def apply(
+        self, v_yaw: float, v_pitch: float, pitch: float = 0.0, rate_yaw: float = 0.0, rate_pitch: float = 0.0
+    ) -> tuple[float, float, bool, bool]:
+        """kernels.actuation.actuate at the measured pitch and the references' rates: (u_tail, u_main, tail
+        saturated, main saturated), the state advanced."""
         if self.plain:  # the paper's case, the hot path: moments = nominal inertia x output
             return self.inertia_yaw * v_yaw, self.inertia_pitch * v_pitch, False, False
-        u_tail, u_main, tail_sat, main_sat, *state = kernel.actuate(self.row, v_yaw, v_pitch, pitch, *self.state)
+        u_tail, u_main, tail_sat, main_sat, *state = kernel.actuate(
+            self.row, v_yaw, v_pitch, pitch, rate_yaw, rate_pitch, *self.state
+        )
         self.state = tuple(state)
         return u_tail, u_main, tail_sat, main_sat
 
@@ -195,9 +207,10 @@ def make_actuation(
     dt: float = 1e-3,
     lag_compensation: float = 0.0,
     initial: InitialState = InitialState(),
+    friction: float = 0.0,
 ):
     """The actuation step named by ``kind`` for a plant of the given nominal inertias."""
-    shared = dict(gravity=gravity, cross_reaction=cross_reaction, dt=dt, initial=initial)
+    shared = dict(gravity=gravity, cross_reaction=cross_reaction, dt=dt, initial=initial, friction=friction)
     if kind == "torque":
         return TorqueActuation(params, inertia_yaw, inertia_pitch, **shared)
     if kind == "rotor":
@@ -262,8 +275,11 @@ class ModelVoltages:
         """The body state measured this step (pitch from rest), for the estimate and the feed-forwards."""
         self.estimate = identified.measured(self.code, self.constants, self.estimate, yaw, pitch, yaw_rate, pitch_rate)
 
-    def apply(self, v_yaw: float, v_pitch: float, pitch: float = 0.0) -> tuple[float, float, bool, bool]:
-        """kernels.identified.actuate: the voltages, and the estimate one step on."""
+    def apply(
+        self, v_yaw: float, v_pitch: float, pitch: float = 0.0, rate_yaw: float = 0.0, rate_pitch: float = 0.0
+    ) -> tuple[float, float, bool, bool]:
+        """kernels.identified.actuate: the voltages, and the estimate one step on (no friction feed-forward:
+        the references' rates are not read)."""
         u_tail, u_main, tail_sat, main_sat, self.estimate = identified.actuate(
             self.code, self.constants, self.inertia_yaw, self.inertia_pitch, self.gravity, self.cross_reaction,
             self.lag, self.dt, self.estimate, v_yaw, v_pitch, pitch,
@@ -294,4 +310,6 @@ def believed_actuation(scenario):
     )
     if belief.name != "standard":
         return ModelVoltages(model, p, inertia_yaw, inertia_pitch, **shared)
-    return make_actuation(scenario.plant.actuation, p, inertia_yaw, inertia_pitch, **shared)
+    return make_actuation(
+        scenario.plant.actuation, p, inertia_yaw, inertia_pitch, friction=c.friction_feedforward, **shared
+    )

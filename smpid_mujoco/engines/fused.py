@@ -120,7 +120,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
             u_tail, u_main, sat_tail, sat_main = iy * v_yaw, ip * v_pitch, False, False
         else:
             u_tail, u_main, sat_tail, sat_main, m_tau, t_tau, c_tau, c_lag = actuate(
-                act_row, v_yaw, v_pitch, pitch, m_tau, t_tau, c_tau, c_lag
+                act_row, v_yaw, v_pitch, pitch, ry_d, rp_d, m_tau, t_tau, c_tau, c_lag
             )
         if rotor:
             a = act.tolist()  # MujocoPlant.internal, rotor actuation

@@ -65,7 +65,7 @@ class ClosedLoop:
         v_pitch = cp.output(rp, rp_d, rp_dd, pitch, pitch_rate, d_pitch)
         if self._measure is not None:  # an identified model's actuation estimates its rotors from the body state
             self._measure(yaw, pitch, yaw_rate, pitch_rate)
-        u_tail, u_main, sat_tail, sat_main = self.actuation.apply(v_yaw, v_pitch, pitch)
+        u_tail, u_main, sat_tail, sat_main = self.actuation.apply(v_yaw, v_pitch, pitch, ry_d, rp_d)
         row = (  # POLICY_COLUMNS, in order
             u_tail,
             u_main,

@@ -1,5 +1,5 @@
 """The standard model's actuation at one control step: the controllers' outputs to axis moments or motor
-voltages, with the gravity and cross-reaction feed-forwards and motor-lag compensation.
+voltages, with the gravity, friction and cross-reaction feed-forwards and motor-lag compensation.
 
 The formulas and why are smpid_mujoco/control/actuation.py's docstring (its classes are checked wrappers over
 these functions; the fused MuJoCo loop and the lanes call them too). ``R`` is one actuation's row of
@@ -12,11 +12,12 @@ from __future__ import annotations
 import math
 
 from .rotor import inverse_moment_curve
+from .standard import coulomb
 
 ROW = (
     "rotor", "iy", "ip", "gravity", "Mg", "a1", "b1", "a2", "b2", "main_gain", "tail_gain", "u_max", "tc",
     "main_lag", "main_decay", "tail_lag", "tail_decay", "cross", "kc", "T0", "Tp", "cr_motor_decay",
-    "cr_lag_decay", "cr_motor_mean", "cr_lag_mean",
+    "cr_lag_decay", "cr_motor_mean", "cr_lag_mean", "friction", "B1_yaw", "B2_yaw", "B1_pitch", "B2_pitch",
 )  # fmt: skip
 
 
@@ -63,8 +64,16 @@ def cross_next(motor_decay, lag_decay, c, d, a, lag):
     return c + d * motor_decay, c + a * motor_decay + (lag - c - a) * lag_decay
 
 
-def actuate(R, v_yaw, v_pitch, pitch, main_tau, tail_tau, cr_tau1, cr_lag):
-    """The plant's inputs for the controllers' outputs at the measured pitch: (u_tail, u_main, tail
+def friction_moment(B1, B2, rate):
+    """The standard model's friction moment at an axis rate: B1 w + B2 sgn(w), sgn(0) = 0 (kernels/standard.py's
+    viscous and Coulomb terms, its sgn law) — fed forward at the reference's rate, which is 0 exactly where
+    the reference holds."""
+    return B1 * rate + B2 * coulomb(0, 1.0, rate)
+
+
+def actuate(R, v_yaw, v_pitch, pitch, rate_yaw, rate_pitch, main_tau, tail_tau, cr_tau1, cr_lag):
+    """The plant's inputs for the controllers' outputs at the measured pitch and the references' rates
+    (rate_yaw, rate_pitch: the friction feed-forward's): (u_tail, u_main, tail
     saturated, main saturated) and the state one step on (main_tau, tail_tau, cr_tau1, cr_lag). Pitch
     first: the cross-reaction feed-forward needs the main input of this step; the tail is asked for the
     mean of MR over the step (exact for held inputs), then the cross-reaction model advances; the motors'
@@ -95,11 +104,19 @@ def actuate(R, v_yaw, v_pitch, pitch, main_tau, tail_tau, cr_tau1, cr_lag):
         cr_lag_decay,
         cr_motor_mean,
         cr_lag_mean,
+        friction,
+        B1_yaw,
+        B2_yaw,
+        B1_pitch,
+        B2_pitch,
     ) = R  # ROW
     m_pitch = ip * v_pitch
     if gravity != 0.0:
         m_pitch = m_pitch + Mg * math.sin(pitch)
     m_yaw = iy * v_yaw
+    if friction != 0.0:  # the believed friction the reference's motion meets, a fraction of it
+        m_yaw = m_yaw + friction * friction_moment(B1_yaw, B2_yaw, rate_yaw)
+        m_pitch = m_pitch + friction * friction_moment(B1_pitch, B2_pitch, rate_pitch)
     u_main, sat_main = m_pitch, False
     if rotor != 0.0:
         tau = inverse_moment_curve(m_pitch, a1, b1)

@@ -71,7 +71,7 @@ def control(
         )
     else:  # TorqueActuation / RotorActuation.apply
         mt, tt, ct, cl = act_state
-        ut, um, sat_tail, sat_main, mt, tt, ct, cl = actuate(R, v_yaw, v_pitch, seen_pitch, mt, tt, ct, cl)
+        ut, um, sat_tail, sat_main, mt, tt, ct, cl = actuate(R, v_yaw, v_pitch, seen_pitch, ry_d, rp_d, mt, tt, ct, cl)
         act_state = (mt, tt, ct, cl)
     d_yaw = d_pitch = 0.0
     if conditioned and delay > 0:  # the command of d steps ago (conditions.Delay)
