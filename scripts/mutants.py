@@ -863,16 +863,23 @@ MUTANTS = [
     ),
     (
         M + "campaign/tune.py",
-        '        success = sum(bool(r["success"]) for r in rows) / len(rows)',
-        '        success = sum(bool(r["success"]) for r in rows) / (len(rows) + 1)',
+        "        out.append((sum(successes) / len(successes), float(np.mean(iae))))",
+        "        out.append((sum(successes) / (len(successes) + 1), float(np.mean(iae))))",
         "tune: the success rate over one run too many",
         "test_tune",
     ),
     (
         M + "campaign/tune.py",
-        "    fresh_draws = dataclasses.replace(campaign, seed=held_out_seed)",
-        "    fresh_draws = dataclasses.replace(campaign, seed=campaign.seed)",
+        "    fresh_draws = [dataclasses.replace(c, seed=c.seed + held_out_seed - campaign.seed) for c in pooled]",
+        "    fresh_draws = pooled",
         "tune: the held-out success measured on the training draws",
+        "test_tune",
+    ),
+    (
+        M + "campaign/tune.py",
+        "        fresh = dict(zip((json.dumps(list(c.values())) for c in todo), evaluate(pooled, todo)))",
+        "        fresh = dict(zip((json.dumps(list(c.values())) for c in todo), evaluate(campaign, todo)))",
+        "tune: the --also campaigns left out of the evaluations",
         "test_tune",
     ),
     (

@@ -202,6 +202,14 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, metavar="DIR", help="tuned.toml, report.md, the evaluations (resumed)")
     t.add_argument("--seed", type=int, default=0, help="the optimiser's seed (default 0)")
     t.add_argument("--held-out-seed", type=int, default=None, help="the fresh draws' seed (default: campaign's + 1)")
+    t.add_argument(
+        "--also",
+        action="append",
+        default=[],
+        metavar="CAMPAIGN.toml",
+        help="another training campaign whose runs join every evaluation, pooled (repeatable; its held-out seed "
+        "moves with the first's)",
+    )
     t.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
 
     f = sub.add_parser("fit", help="fit a model's parameters to measured open-loop experiments")
@@ -552,7 +560,7 @@ def cmd_tune(args) -> int:
     except ImportError:
         raise InputError("tune", "needs scipy: pip install 'smpid-mujoco[campaign]'") from None
     r = tune(args.campaign, args.fields, args.budget, args.out, seed=args.seed, held_out_seed=args.held_out_seed,
-             quiet=args.quiet)  # fmt: skip
+             quiet=args.quiet, also=tuple(args.also))  # fmt: skip
     if not args.quiet:
         for name, (success, _) in (("training", r.training["tuned"]), ("held-out", r.held_out["tuned"])):
             base = (r.training if name == "training" else r.held_out)["base"][0]

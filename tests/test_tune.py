@@ -109,3 +109,39 @@ def test_a_directory_of_another_tuning_is_refused(campaign_file, tuned):
     code, _, err = run_cli("tune", str(campaign_file), "--fields", "controller.pitch.lam=1:30", "--budget",
                            str(BUDGET), "--out", str(tuned.out), "--seed", "3")  # fmt: skip
     assert code == 2 and "holds another tuning" in err
+
+
+def test_campaigns_pooled_are_judged_on_all_their_runs(campaign_file, tmp_path):
+    """--also: a second campaign's runs join every evaluation; the reported rates are the two campaigns'
+    sweeps pooled (on the training seeds and on both moved by the same held-out offset), and a directory
+    tuned without it is another tuning."""
+    other = tmp_path / "other.toml"
+    other.write_text(CAMPAIGN.replace('name = "tiny"', 'name = "other"').replace("cases = 4", "cases = 2")
+                     .replace("seed = 11", "seed = 21").replace("[0.2, 0.8]", "[-0.8, -0.2]"))  # fmt: skip
+    budget = 2 * 6 * 6
+    code, _, err = run_cli("tune", str(campaign_file), "--also", str(other), "--fields", FIELDS, "--budget",
+                           str(budget), "--out", str(tmp_path / "out"), "--seed", "3", "--quiet")  # fmt: skip
+    assert code == 0, err
+    evaluations = [json.loads(x) for x in (tmp_path / "out" / "evaluations.jsonl").read_text().splitlines()]
+    assert len(evaluations) == budget // 6
+    chosen = tuned_values(tmp_path / "out")
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "6 runs per evaluation" in report and "other's 2 runs (seed 21) pooled" in report
+    base = {"controller.pitch.lam": 30.0, "controller.yaw.lam": 30.0}
+    for which, values in (("base", base), ("tuned", chosen)):  # base: 2 of 6 training runs, 1 of 6 held out
+        for offset in (0, 1):  # training, held-out
+            successes = 0
+            for path in (campaign_file, other):
+                c = load_campaign(path)
+                c2 = c.__class__(**{**c.__dict__, "fixed": {**c.fixed, **values}, "seed": c.seed + offset})
+                out = tmp_path / f"s{which}{offset}{c.name}"
+                successes += sum(
+                    sweep(c2, out, engine_name="serial", quiet=True, report=False).table["success"].to_pylist()
+                )
+            row = next(x for x in report.splitlines() if x.startswith(f"| {which} | ")).split(" | ")[1 + offset]
+            assert row.startswith(f"{100 * successes / 6:.1f} %"), (which, offset, row)
+            if (which, offset) == ("base", 0):  # the first candidate evaluated, on all six runs too
+                assert evaluations[0]["values"] == base and evaluations[0]["success"] == successes / 6
+    code, _, err = run_cli("tune", str(campaign_file), "--fields", FIELDS, "--budget", str(budget), "--out",
+                           str(tmp_path / "out"), "--seed", "3")  # fmt: skip
+    assert code == 2 and "holds another tuning" in err

@@ -15,6 +15,11 @@ the success rate comes first. The candidates' values are laid over the campaign'
 the scenario before its draws, and the controller's model is what the base and [set] fix
 (docs/campaigns.md).
 
+More training campaigns (``--also FILE``, ``also=``) join every evaluation: each with its own base, [set],
+draws and [success] rule, the named fields laid over each one's [set]; the success rate and the cost are
+then over all their runs pooled (a design for several machines at once: a tuning can then not trade one
+campaign's runs for another's unseen). Held-out: each at its own seed moved by the same offset.
+
 DIR gets ``evaluations.jsonl`` (every candidate evaluated: its values, success, cost, objective — written as
 it goes, so a stopped tuning started again with the same command reads back what it had and goes on from
 there), ``tune.json`` (what was asked: a second tuning into DIR must ask the same), ``tuned.toml`` (the base
@@ -108,20 +113,27 @@ def parse_fields(text: str, campaign: Campaign) -> list[Field]:
     return fields
 
 
-def evaluate(campaign: Campaign, values: list[dict]) -> list[tuple[float, float]]:
+def evaluate(campaign: Campaign | list[Campaign], values: list[dict]) -> list[tuple[float, float]]:
     """(success rate, cost) of each candidate (a {field: value} dict laid over [set]) on the campaign's
-    runs, all candidates' runs as lanes where they can be (run.run_rows)."""
+    runs — or on the runs of several campaigns pooled — all candidates' runs as lanes where they can be
+    (run.run_rows)."""
+    campaigns = campaign if isinstance(campaign, list | tuple) else [campaign]
     out = []
     for v in values:
-        c = dataclasses.replace(campaign, fixed={**campaign.fixed, **v})
-        rows = run_rows(c, range(c.runs), batch=True)
-        success = sum(bool(r["success"]) for r in rows) / len(rows)
-        worst = c.scenario(0, 0)[0].run.duration * math.pi  # the IAE of a run that has none (diverged early)
-        iae = [
-            sum(worst if r.get(f"{a}.iae") is None or not math.isfinite(r[f"{a}.iae"]) else r[f"{a}.iae"] for a in AX)
-            for r in rows
-        ]
-        out.append((success, float(np.mean(iae))))
+        successes, iae = [], []
+        for campaign in campaigns:
+            c = dataclasses.replace(campaign, fixed={**campaign.fixed, **v})
+            rows = run_rows(c, range(c.runs), batch=True)
+            successes += [bool(r["success"]) for r in rows]
+            worst = c.scenario(0, 0)[0].run.duration * math.pi  # the IAE of a run that has none (diverged early)
+            iae += [
+                sum(
+                    worst if r.get(f"{a}.iae") is None or not math.isfinite(r[f"{a}.iae"]) else r[f"{a}.iae"]
+                    for a in AX
+                )  # fmt: skip
+                for r in rows
+            ]
+        out.append((sum(successes) / len(successes), float(np.mean(iae))))
     return out
 
 
@@ -152,22 +164,28 @@ def tune(
     seed: int = 0,
     held_out_seed: int | None = None,
     quiet: bool = False,
+    also: tuple = (),
 ) -> TuneResult:
-    """Tune ``fields`` of ``campaign`` with at most ``budget`` runs (module docstring) into ``out``."""
+    """Tune ``fields`` of ``campaign`` (and of the ``also`` campaigns, their runs pooled with its) with at
+    most ``budget`` runs (module docstring) into ``out``."""
     from scipy.optimize import differential_evolution
 
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign)
+    others = [c if isinstance(c, Campaign) else load_campaign(c) for c in also]
     if isinstance(fields, str):
         fields = parse_fields(fields, campaign)
-    runs = campaign.runs
+    for other in others:  # every field is a number of each campaign's scenario
+        parse_fields(",".join(f"{f.name}={f.low!r}:{f.high!r}" for f in fields), other)
+    pooled = [campaign, *others]
+    runs = sum(c.runs for c in pooled)
     d = len(fields)
     per_generation = max(5, 3 * d)  # candidates per generation
     generations = budget // runs // per_generation
     if generations < 2:
         raise InputError(
             "--budget",
-            f"= {budget} runs is fewer than two generations of {per_generation} candidates × the campaign's {runs} "
+            f"= {budget} runs is fewer than two generations of {per_generation} candidates × the campaigns' {runs} "
             f"runs; allowed: >= {2 * per_generation * runs} (or fewer cases)",
         )
     held_out_seed = campaign.seed + 1 if held_out_seed is None else held_out_seed
@@ -179,6 +197,8 @@ def tune(
     out.mkdir(parents=True, exist_ok=True)
     asked = {"campaign": campaign.to_toml_dict(), "fields": [dataclasses.asdict(f) for f in fields],
              "budget": budget, "seed": seed, "held_out_seed": held_out_seed}  # fmt: skip
+    if others:  # (absent without: an earlier tuning's directory still resumes)
+        asked["also"] = [c.to_toml_dict() for c in others]
     _check_asked(out / "tune.json", asked)
     log = out / "evaluations.jsonl"
     known = _read_log(log)
@@ -198,7 +218,7 @@ def tune(
         candidates = [values_of(U[:, j]) for j in range(U.shape[1])]
         keys = [json.dumps([candidate[k] for k in candidate]) for candidate in candidates]
         todo = [c for c, k in zip(candidates, keys) if k not in known]
-        fresh = dict(zip((json.dumps(list(c.values())) for c in todo), evaluate(campaign, todo)))
+        fresh = dict(zip((json.dumps(list(c.values())) for c in todo), evaluate(pooled, todo)))
         scores = []
         with open(log, "a") as fh:
             for candidate, key in zip(candidates, keys):
@@ -229,12 +249,12 @@ def tune(
             bar.close()
     tuned = best_of(evaluations)  # the best evaluated (DE's own best is among them)
     base_values = {fl.name: fl.base for fl in fields}
-    fresh_draws = dataclasses.replace(campaign, seed=held_out_seed)
-    training = dict(zip(("base", "tuned"), evaluate(campaign, [base_values, tuned])))
+    fresh_draws = [dataclasses.replace(c, seed=c.seed + held_out_seed - campaign.seed) for c in pooled]
+    training = dict(zip(("base", "tuned"), evaluate(pooled, [base_values, tuned])))
     held_out = dict(zip(("base", "tuned"), evaluate(fresh_draws, [base_values, tuned])))
     _write(out / "tuned.toml", _tuned_toml(campaign, tuned))
     res = TuneResult(fields, tuned, evaluations, training, held_out, out)
-    _write(out / "report.md", report(res, campaign, held_out_seed, per_generation, result.nit))
+    _write(out / "report.md", report(res, pooled, held_out_seed, per_generation, result.nit))
     return res
 
 
@@ -286,13 +306,14 @@ def _tuned_toml(campaign: Campaign, tuned: dict) -> str:
     return head + dict_to_toml(data)
 
 
-def report(r: TuneResult, campaign: Campaign, held_out_seed: int, per_generation: int, generations: int) -> str:
-    runs = campaign.runs
+def report(r: TuneResult, pooled: list[Campaign], held_out_seed: int, per_generation: int, generations: int) -> str:
+    campaign, runs = pooled[0], sum(c.runs for c in pooled)
+    also = "".join(f", with campaign {c.name}'s {c.runs} runs (seed {c.seed}) pooled" for c in pooled[1:])
     lines = [
         f"# Tuning of campaign {campaign.name}",
         "",
         f"Base scenario `{campaign.base if isinstance(campaign.base, str) else campaign.base.name}`, {runs} runs "
-        f"per evaluation (seed {campaign.seed}); differential evolution, {per_generation} candidates × "
+        f"per evaluation (seed {campaign.seed}{also}); differential evolution, {per_generation} candidates × "
         f"{generations + 1} generations = {len(r.evaluations)} evaluations, {len(r.evaluations) * runs} runs.",
         "",
         "| field | base | tuned | bounds |",
