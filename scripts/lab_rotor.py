@@ -3,16 +3,19 @@ under the lab's sensors, the controller believing the standard model on every pl
 
 1. ``smpid-mujoco tune`` (differential evolution, seed 0, the same budget of runs for each) of the PID
    baseline and of the paper's law, each also with the Kalman filter's disturbance estimate subtracted
-   (VARIANTS), on ``campaigns/lab_rotor_tuning.toml`` (the three published models as
-   plants, three draws of noise and initial pose each; analytic lanes), each over its own constants, the
-   motor-lag compensation and the Kalman filter's disturbance drift. Each is judged on fresh draws too
-   (the held-out seed). The best on the training draws (tune's objective) is the one ``lab-rotor`` ships.
+   (VARIANTS), on ``campaigns/lab_rotor_tuning.toml`` (the three published models as plants, draws of
+   noise and initial pose on each; analytic lanes) pooled with ±20 % draws of the standard plant
+   (:func:`uncertain_training`: what the goal asks of the scenario on all three models and under
+   uncertainty, both seen by the tuning), each over its own constants, the motor-lag compensation, the
+   Kalman filter's disturbance drift and the friction feed-forward's fraction. Each is judged on fresh
+   draws too (the held-out seeds). The best on the training draws (tune's objective) is the one
+   ``lab-rotor`` ships.
 2. The shipped ``scenarios/lab_rotor.toml`` against the rotor goal on every model and both plants
    (``--model M --plant P``), and the +-20 % plant-uncertainty campaign ``campaigns/lab_rotor.toml`` on it.
 
-    .venv/bin/python scripts/lab_rotor.py [--budget 2268] [--out results/lab_rotor] [--cases 1000]
+    .venv/bin/python scripts/lab_rotor.py [--budget 16128] [--out results/lab_rotor] [--cases 1000]
 
-``make lab-rotor`` runs it as shipped (≈ 5 min here, two tunings at a time); tests/test_lab_rotor.py
+``make lab-rotor`` runs it as shipped (≈ 17 min here from scratch, two tunings at a time); tests/test_lab_rotor.py
 runs a reduced version.
 """
 
@@ -32,12 +35,16 @@ from smpid_mujoco import load_scenario, simulate
 from smpid_mujoco.campaign import load_campaign
 from smpid_mujoco.campaign.report import rate_text
 from smpid_mujoco.campaign.run import judge
+from smpid_mujoco.campaign.spec import Campaign
 from smpid_mujoco.campaign.tune import objective, tune, tuned_values
 from smpid_mujoco.outputs import Output
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ("standard", "rotondo2013", "tastemirov2017")
-COMMON = "controller.motor_lag_compensation=0.02:0.5,sensors.kalman_disturbance_drift=0.1:10"
+COMMON = (
+    "controller.motor_lag_compensation=0.02:0.5,sensors.kalman_disturbance_drift=0.1:10,"
+    "controller.friction_feedforward=0:1"
+)
 PID = (
     "controller.yaw.pid_bandwidth=1:8,controller.pitch.pid_bandwidth=0.5:5,"
     "controller.yaw.pid_plant_damping=0:2,controller.pitch.pid_plant_damping=0:3,"
@@ -59,16 +66,34 @@ VARIANTS = {
 }
 
 
+UNCERTAIN_CASES, UNCERTAIN_SEED = 24, 3100  # the +-20 % draws the tunings see (the judged ones: seed 4000)
+
+
+def uncertain_training(tuning: Campaign) -> Campaign:
+    """The tuning's scenario on the standard plant under campaigns/lab_rotor.toml's ±20 % draws of its
+    parameters (its [vary] of params.*; the tuning's own draws of pose and noise), UNCERTAIN_CASES of them
+    at a seed of their own: the training runs of the ±20 % target, pooled with the three models' (the
+    controller's model stays the standard model's published values, fixed before any draw)."""
+    judged = load_campaign(ROOT / "campaigns" / "lab_rotor.toml")
+    plant = {k: v for k, v in judged.vary.items() if k.startswith("params.")}
+    return dataclasses.replace(
+        tuning, name=f"{tuning.name}-uncertain", grid={}, fixed={**tuning.fixed, "plant.model": "standard"},
+        vary={**tuning.vary, **plant}, cases=UNCERTAIN_CASES, seed=UNCERTAIN_SEED,
+    )  # fmt: skip
+
+
 def tunings(campaign_file: Path, budget: int, out: Path, workers: int = 2) -> tuple[list[str], str]:
     """Tune every variant of VARIANTS into out/<name> (``workers`` at once); the table and the best variant
     (by the training objective)."""
     base = load_campaign(campaign_file)
+    runs = base.runs + UNCERTAIN_CASES
     lines = [
         f"## Each controller tuned with the same budget ({budget} runs)",
         "",
-        f"`smpid-mujoco tune campaigns/{campaign_file.name}` (seed 0; {base.runs} training runs: the three models × "
-        f"{base.cases} draws, seed {base.seed}), then judged on fresh draws (seed {base.seed + 1}). Success by the "
-        "rotor goal, 95 % Wilson intervals; IAE = mean of both axes' ∫|e| dt over the runs [rad·s].",
+        f"`smpid-mujoco tune campaigns/{campaign_file.name}` (seed 0; {runs} training runs: the three models × "
+        f"{base.cases} draws, seed {base.seed}, and {UNCERTAIN_CASES} ±20 % draws of the standard plant, seed "
+        f"{UNCERTAIN_SEED}), then judged on fresh draws (seeds {base.seed + 1}, {UNCERTAIN_SEED + 1}). Success by "
+        "the rotor goal, 95 % Wilson intervals; IAE = mean of both axes' ∫|e| dt over the runs [rad·s].",
         "",
         "| controller | tuned values | training success, IAE | held-out success, IAE |",
         "|---|---|---|---|",
@@ -80,10 +105,10 @@ def tunings(campaign_file: Path, budget: int, out: Path, workers: int = 2) -> tu
     for name, r in zip(VARIANTS, results):
         values = ", ".join(f"`{k.split('.', 1)[1]}` {v:.4g}" for k, v in r.tuned.items())
         (ts, tc), (hs, hc) = r.training["tuned"], r.held_out["tuned"]
-        training, held_out = f"{rate_text(ts, base.runs)}, {tc:.3g}", f"{rate_text(hs, base.runs)}, {hc:.3g}"
+        training, held_out = f"{rate_text(ts, runs)}, {tc:.3g}", f"{rate_text(hs, runs)}, {hc:.3g}"
         lines.append(f"| {name} | {values} | {training} | {held_out} |")
-        if objective(ts, tc, base.runs) < score:
-            best, score = name, objective(ts, tc, base.runs)
+        if objective(ts, tc, runs) < score:
+            best, score = name, objective(ts, tc, runs)
     return lines + ["", f"Best on the training draws: **{best}** (`{out.name}/{best}/tuned.toml`).", ""], best
 
 
@@ -91,7 +116,8 @@ def _tune_variant(job):
     base, name, budget, out = job
     sets, fields = VARIANTS[name]
     t0 = time.perf_counter()
-    r = tune(dataclasses.replace(base, fixed={**base.fixed, **sets}), fields, budget, out / name, seed=0, quiet=True)
+    tuning = dataclasses.replace(base, fixed={**base.fixed, **sets})
+    r = tune(tuning, fields, budget, out / name, seed=0, quiet=True, also=(uncertain_training(tuning),))
     print(f"{name}: tuned in {time.perf_counter() - t0:.0f} s", flush=True)
     return r
 
@@ -145,11 +171,12 @@ HEADER = """# GENERATED by `make lab-rotor` (scripts/lab_rotor.py) from {source}
 #
 # lab-rotor: the voltage-limited TRMS (rotor actuation, +-2.5 V, motor lags) under the lab's sensors
 # (4096-count encoders, 1e-3 rad noise, one sample of delay; rates and the lumped disturbance by the
-# Kalman filter), feasible square waves from rest (20 s period about 0.4 rad yaw and 0.2 rad pitch,
-# +-0.1 rad, 0.05 rad/s and 0.05 rad/s^2 at most), the controller believing the standard model's published
-# values whatever the plant ([controller.model]). The controller and its constants are the best of
-# scripts/lab_rotor.py's tunings (each controller tuned with the same budget on the three models'
-# analytic forms); docs/results.md "lab-rotor" gives how it does on every model and plant.
+# Kalman filter), a feasible yaw square wave (20 s period, 0.4 +- 0.05 rad, 0.02 rad/s and 0.02 rad/s^2 at
+# most) with pitch held at 0.15 rad (reached from rest at 0.05 rad/s, 0.05 rad/s^2), the controller
+# believing the standard model's published values whatever the plant ([controller.model]). The controller
+# and its constants are the best of scripts/lab_rotor.py's tunings (each controller tuned with the same
+# budget on the three models' analytic forms and +-20 % draws of the standard one); docs/results.md
+# "lab-rotor" gives how it does on every model and plant.
 #
 #   smpid-mujoco simulate --scenario lab-rotor                       # MuJoCo, the standard model
 #   smpid-mujoco simulate --scenario lab-rotor --model rotondo2013 --plant analytic
@@ -163,15 +190,18 @@ def write_scenario(variant: str, tuned_dir: Path, campaign_file: Path, path: Pat
     from smpid_mujoco.scenarios import scenario_data
 
     c = load_campaign(campaign_file)
-    # the tuning's base, [set], controller and tuned values, from rest (the tuning drew the pose about it)
+    # the tuning's base, [set], controller and tuned values, from the pose the tuning drew about: the yaw
+    # reference's centre, pitch at rest
     sets = VARIANTS[variant][0]
-    fixed = {**c.fixed, **sets, "initial.yaw": 0.0, "initial.pitch": 0.0, **tuned_values(tuned_dir)}
+    centre = c.fixed["reference.yaw.offset"]
+    fixed = {**c.fixed, **sets, "initial.yaw": centre, "initial.pitch": 0.0, **tuned_values(tuned_dir)}
     fixed.pop("plant.kind", None)
     data = scenario_data(c.base, [nested(fixed)], option="lab-rotor")
     data["name"] = "lab-rotor"
     data["description"] = (
-        "The voltage-limited TRMS under the lab's sensors, feasible square waves, the controller believing the "
-        "standard model: the best of each controller tuned with the same budget on the three published models."
+        "The voltage-limited TRMS under the lab's sensors, a feasible yaw square wave with pitch held, the controller "
+        "believing the standard model: the best of each controller tuned with the same budget on the three "
+        "published models and +-20 % draws of the standard one."
     )
     data["controller"]["model"] = {"name": "standard"}
     del data["params"]  # the plant's model's published values, whichever --model names
@@ -182,7 +212,7 @@ def write_scenario(variant: str, tuned_dir: Path, campaign_file: Path, path: Pat
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--campaign", type=Path, default=ROOT / "campaigns" / "lab_rotor_tuning.toml")
-    ap.add_argument("--budget", type=int, default=2268)
+    ap.add_argument("--budget", type=int, default=16128)
     ap.add_argument("--cases", type=int, default=1000, help="draws of the +-20 %% campaign")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "lab_rotor")
     ap.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "lab_rotor.toml")

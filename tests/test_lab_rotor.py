@@ -29,8 +29,15 @@ def _best_objective(kind: str) -> float:
 
 def test_the_shipped_scenario_is_the_best_tuning_written_out(tmp_path):
     # the tunings' budgets are equal (the fair comparison) and the best on the training draws is shipped
-    budgets = {json.loads((RESULTS / k / "tune.json").read_text())["budget"] for k in lab_rotor.VARIANTS}
-    assert budgets == {2268}
+    asked = {k: json.loads((RESULTS / k / "tune.json").read_text()) for k in lab_rotor.VARIANTS}
+    assert {a["budget"] for a in asked.values()} == {16128}
+    # each pooled with the same +-20 % draws of the standard plant (what the script asks for now)
+    tuning = load_campaign(ROOT / "campaigns" / "lab_rotor_tuning.toml")
+    for k, a in asked.items():
+        uncertain = lab_rotor.uncertain_training(
+            dataclasses.replace(tuning, fixed={**tuning.fixed, **lab_rotor.VARIANTS[k][0]})
+        )
+        assert a["also"] == [json.loads(json.dumps(uncertain.to_toml_dict()))], k
     best = min(lab_rotor.VARIANTS, key=_best_objective)
     lab_rotor.write_scenario(best, RESULTS / best, ROOT / "campaigns" / "lab_rotor_tuning.toml", tmp_path / "s.toml")
     assert (tmp_path / "s.toml").read_text() == (ROOT / "scenarios" / "lab_rotor.toml").read_text()
@@ -40,7 +47,7 @@ def test_the_controller_believes_the_standard_model_on_every_plant():
     for model in ("rotondo2013", "tastemirov2017"):
         s = load_scenario("lab-rotor", overrides={"plant.model": model})
         assert s.plant.model == model and s.controller.model.name == "standard"
-        assert s.initial.yaw == 0.0 and s.initial.pitch == 0.0  # from rest
+        assert s.initial.yaw == 0.4 and s.initial.pitch == 0.0  # from the yaw reference's centre, pitch at rest
         assert s.sensors.encoder_counts_yaw == 4096 and s.sensors.noise_pitch == 1e-3 and s.sensors.delay == 1
 
 
@@ -49,7 +56,7 @@ def test_the_goal_table_recomputes_on_the_analytic_plants():
     rows = lab_rotor.goal_rows(ROOT / "scenarios" / "lab_rotor.toml", plants=("analytic",))
     rows = [r for r in rows if "| analytic |" in r]
     assert len(rows) == 3 and all(r in published for r in rows)
-    assert "| standard | analytic |" in rows[0] and rows[0].endswith("**yes** |")  # met on the standard model
+    assert all(r.endswith("**yes** |") for r in rows)  # met on every model (the MuJoCo rows: make lab-rotor)
 
 
 def test_the_uncertainty_campaign_recomputes_its_first_cases(tmp_path):
@@ -63,6 +70,7 @@ def test_the_uncertainty_campaign_recomputes_its_first_cases(tmp_path):
     np.testing.assert_allclose(a, b, rtol=1e-9, equal_nan=True)
     rate = np.mean(stored["success"])
     assert f"success **{100 * rate:.1f} %" in (RESULTS / "summary.md").read_text()
+    assert rate >= 0.9  # the issue's target for lab-rotor under +-20 % plant uncertainty
 
 
 def test_the_docs_quote_the_study_as_it_is():
@@ -73,3 +81,8 @@ def test_the_docs_quote_the_study_as_it_is():
     assert len(rows) == 2 + 4 + 6 and all(r in docs.splitlines() for r in rows)
     rate = summary.split("success **")[1].split("**")[0]
     assert f"**{rate}**" in docs
+    # the rate, and the paper's law's held-out rate, where docs/usage.md and docs/campaigns.md quote them
+    smpid = next(r for r in rows if r.startswith("| smpid |")).split(" | ")[-1].split(" (")[0]
+    campaigns = (ROOT / "docs" / "campaigns.md").read_text()
+    assert f"in {rate.split(' (')[0]} of ±20 % draws" in campaigns and f"in {smpid} of its" in campaigns
+    assert f"{rate.split(' (')[0]} under ±20 % uncertainty" in (ROOT / "docs" / "usage.md").read_text()
