@@ -127,6 +127,7 @@ def test_campaigns_pooled_are_judged_on_all_their_runs(campaign_file, tmp_path):
     chosen = tuned_values(tmp_path / "out")
     report = (tmp_path / "out" / "report.md").read_text()
     assert "6 runs per evaluation" in report and "other's 2 runs (seed 21) pooled" in report
+    assert "| training draws (seeds 11, 21) | held-out draws (seeds 12, 22) |" in report
     base = {"controller.pitch.lam": 30.0, "controller.yaw.lam": 30.0}
     for which, values in (("base", base), ("tuned", chosen)):  # base: 2 of 6 training runs, 1 of 6 held out
         for offset in (0, 1):  # training, held-out

@@ -309,6 +309,10 @@ def _tuned_toml(campaign: Campaign, tuned: dict) -> str:
 def report(r: TuneResult, pooled: list[Campaign], held_out_seed: int, per_generation: int, generations: int) -> str:
     campaign, runs = pooled[0], sum(c.runs for c in pooled)
     also = "".join(f", with campaign {c.name}'s {c.runs} runs (seed {c.seed}) pooled" for c in pooled[1:])
+
+    def seeds(offset: int) -> str:  # each pooled campaign's seed, moved by offset
+        return ("s " if len(pooled) > 1 else " ") + ", ".join(str(c.seed + offset) for c in pooled)
+
     lines = [
         f"# Tuning of campaign {campaign.name}",
         "",
@@ -323,7 +327,7 @@ def report(r: TuneResult, pooled: list[Campaign], held_out_seed: int, per_genera
             for f in r.fields
         ),  # fmt: skip
         "",
-        "| values | training draws (seed " + f"{campaign.seed}) | held-out draws (seed {held_out_seed}) |",
+        f"| values | training draws (seed{seeds(0)}) | held-out draws (seed{seeds(held_out_seed - campaign.seed)}) |",
         "|---|---|---|",
         f"| base | {rate_text(r.training['base'][0], runs)} | {rate_text(r.held_out['base'][0], runs)} |",
         f"| tuned | {rate_text(r.training['tuned'][0], runs)} | {rate_text(r.held_out['tuned'][0], runs)} |",
