@@ -121,8 +121,8 @@ def evaluate(campaign: Campaign | list[Campaign], values: list[dict]) -> list[tu
     out = []
     for v in values:
         successes, iae = [], []
-        for campaign in campaigns:
-            c = dataclasses.replace(campaign, fixed={**campaign.fixed, **v})
+        for member in campaigns:
+            c = dataclasses.replace(member, fixed={**member.fixed, **v})
             rows = run_rows(c, range(c.runs), batch=True)
             successes += [bool(r["success"]) for r in rows]
             worst = c.scenario(0, 0)[0].run.duration * math.pi  # the IAE of a run that has none (diverged early)

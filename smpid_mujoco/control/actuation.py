@@ -164,10 +164,6 @@ class _Actuation:
         self.state = (mm.tau, tm.tau, cr.tau1 if cr else 0.0, cr.lag if cr else 0.0)
         self.plain = not (self.rotor_mode or gravity or cr is not None or friction)  # the paper's case: u = I v
 
-    def pitch_moment(self, v_pitch: float, pitch: float) -> float:
-        m = self.inertia_pitch * v_pitch
-        return m + self.params.Mg * math.sin(pitch) if self.gravity else m
-
     def apply(
         self, v_yaw: float, v_pitch: float, pitch: float = 0.0, rate_yaw: float = 0.0, rate_pitch: float = 0.0
     ) -> tuple[float, float, bool, bool]:
