@@ -78,7 +78,7 @@ def bench(plant: str, n: int) -> None:
 
     def policy_episode():
         obs, _ = env.reset(seed=0)
-        pol = envs.policy("smpid", env.scenario)
+        pol = envs.policy("smpid", env)
         for _ in range(n):
             obs, _, terminated, truncated, _ = env.step(pol(obs))
             if terminated or truncated:

@@ -67,7 +67,7 @@ def test_a_constant_action_episode_is_simulate_of_those_voltages(plant, model):
 def test_the_papers_law_as_a_policy_is_simulate(plant, conditions):
     env = short(plant)
     env.scenario = override(env.scenario, conditions)
-    pol = envs.policy("smpid", env.scenario)
+    pol = envs.policy("smpid", env)
     obs, _ = env.reset(seed=0)
     yaw, pitch, u, total = [obs[0]], [obs[1]], [], 0.0
     while True:
@@ -99,9 +99,124 @@ def test_the_papers_law_as_a_policy_is_simulate(plant, conditions):
     np.testing.assert_allclose(np.array(u)[:n, 0], tr["u_tail"], rtol=0, atol=1e-12)
 
 
+RATES = ("exact", "difference", "filtered", "levant", "kalman", "eso")
+FEEDFORWARDS = {"gravity_feedforward": True, "cross_reaction_feedforward": True, "friction_feedforward": 0.5,
+                "motor_lag_compensation": 0.05}  # fmt: skip
+
+
+def _policy_episode(env, pol):
+    """The true yaw after each step and the applied voltages of an episode driven by ``pol``."""
+    obs, _ = env.reset(seed=0)
+    yaw, u = [], []
+    while True:
+        obs, _, terminated, truncated, info = env.step(pol(obs))
+        yaw.append(info["state"]["yaw"])
+        u.append(info["applied"])
+        if terminated or truncated:
+            return np.array(yaw), np.array(u)
+
+
+@pytest.mark.parametrize("rate", RATES)
+@pytest.mark.parametrize("feedforward", [False, True])
+def test_a_policy_is_simulate_bit_for_bit_on_every_sensor_observer_and_feedforward(rate, feedforward):
+    """lab-rotor's sensors (encoders, noise, one sample of delay) with each rate estimator and observer, the
+    feed-forwards off or all on (the observers' disturbance feed-forward too): the episode driven by
+    the policy is simulate's run to the bit, for the paper's law and the PID. The observers take the
+    commanded accelerations (TRMSEnv.command): advanced with 0, as an agent's voltages leave them, the
+    Kalman filter's run differs (the last assertion)."""
+    env = envs.TRMSEnv("lab-rotor", plant="analytic")
+    s = override(env.scenario, {"run": {"duration": 0.4}, "sensors": {"rate": rate}})
+    if feedforward:
+        s = override(s, {"controller": FEEDFORWARDS})
+        if rate in ("kalman", "eso"):
+            on = {"disturbance_feedforward": True}
+            s = override(s, {"controller": {"yaw": on, "pitch": on}})
+    env.scenario = s
+    for kind in ("smpid", "pid"):
+        yaw, u = _policy_episode(env, envs.policy(kind, env))
+        tr = simulate(override(s, {"controller": {"kind": kind}}))
+        n = len(tr)  # a row per step: the state before it and the voltages it applied
+        assert n == 400 and len(yaw) == 400
+        np.testing.assert_array_equal(yaw[: n - 1], tr["yaw"][1:n])
+        np.testing.assert_array_equal(u[:n, 0], tr["u_tail"][:n])
+        np.testing.assert_array_equal(u[:n, 1], tr["u_main"][:n])
+    if rate == "kalman" and not feedforward:
+        pol = envs.policy("pid", env)
+        blind = lambda obs: (lambda a: (env.command(0.0, 0.0), a)[1])(pol(obs))  # noqa: E731
+        yaw_blind, _ = _policy_episode(env, blind)
+        assert np.max(np.abs(yaw_blind - yaw)) > 1e-6  # the observer's input is not a detail
+
+
+@pytest.mark.parametrize("model", ["standard", "tastemirov2017"])
+def test_a_policy_is_simulate_bit_for_bit_on_mujoco_and_an_identified_belief(model):
+    """The MuJoCo plant with the Kalman filter and its disturbance feed-forward, the controller believing
+    the standard or an identified model (whose actuation measures the rotors from the body state)."""
+    env = envs.TRMSEnv("lab-rotor", plant="mujoco")
+    on = {"disturbance_feedforward": True}
+    env.scenario = override(env.scenario, {"run": {"duration": 0.3}, "controller": {"model": {"name": model},
+                            "friction_feedforward": 0.0, "yaw": on, "pitch": on}})  # fmt: skip
+    yaw, u = _policy_episode(env, envs.policy("smpid", env))
+    tr = simulate(override(env.scenario, {"controller": {"kind": "smpid"}}))
+    np.testing.assert_array_equal(yaw[:299], tr["yaw"][1:300])
+    np.testing.assert_array_equal(u[:300], np.column_stack([tr["u_tail"], tr["u_main"]])[:300])
+
+
+def test_a_policy_is_refused_on_an_environment_it_was_not_made_for():
+    """Made from a scenario it must be bound; bound, it refuses an environment of another scenario (the
+    field named) and another environment's observation."""
+    env = short("analytic")
+    obs, _ = env.reset(seed=0)
+    unbound = envs.policy("smpid", "paper-rotor")  # the MuJoCo plant by default
+    with pytest.raises(InputError, match="policy: is bound to no environment"):
+        unbound(obs)
+    with pytest.raises(InputError, match="policy: was made for another environment: plant.kind differs"):
+        unbound.bind(env)
+    with pytest.raises(InputError, match="policy: was made for another environment: run.duration differs"):
+        envs.policy("smpid", env.scenario).bind(gymnasium.make(envs.ENV_ID, plant="analytic"))
+    pol = envs.policy("smpid", env.scenario).bind(short("analytic"))
+    with pytest.raises(InputError, match="not its environment's latest"):
+        pol(obs)  # the other env was not reset: no observation of its own yet
+    other = envs.TRMSEnv(plant="analytic")
+    other_obs, _ = other.reset(seed=0)
+    pol = envs.policy("smpid", other)
+    env.step(envs.policy("smpid", env)(obs))
+    with pytest.raises(InputError, match="not its environment's latest"):
+        pol(env.last_observation)
+    with pytest.raises(InputError, match="policy: takes no plant with an environment"):
+        envs.policy("smpid", env, plant="mujoco")
+
+
+def test_info_hands_the_agent_nothing_of_the_drawn_plant_unless_asked():
+    """A randomised reset's info has the true state and the time only; privileged=("drawn",) or
+    ("scenario",) adds what was drawn, each by name; anything else is refused."""
+    vary = {"vary": {"params": {"I1": {"relative": 0.2}}}}
+    _, info = short("analytic", randomize=vary).reset(seed=1)
+    assert set(info) == {"state", "t"}
+    _, info = short("analytic", randomize=vary, privileged=("drawn",)).reset(seed=1)
+    assert set(info) == {"state", "t", "drawn"} and "params.I1" in info["drawn"]
+    for bad in ("drawn", ("params",)):
+        with pytest.raises(InputError, match="privileged: must be a tuple of names from scenario, drawn"):
+            envs.TRMSEnv(plant="analytic", privileged=bad)
+
+
+def test_a_path_scenario_and_draws_that_break_a_rule_are_taken():
+    """E24: a pathlib.Path names a scenario file as a string does. E25: a normal draw of I1 that breaks its
+    rule (I1 > 0) is drawn again: every reset of 40 seeds succeeds and each episode's I1 is positive."""
+    import pathlib
+
+    from smpid_mujoco.resources import scenario_files
+
+    path = pathlib.Path(str(scenario_files()["trms-rotor"]))
+    assert envs.TRMSEnv(path, plant="analytic").scenario == envs.TRMSEnv("trms-rotor", plant="analytic").scenario
+    vary = {"vary": {"params": {"I1": {"normal": [0.068, 0.05]}}}}
+    env = envs.TRMSEnv(plant="analytic", randomize=vary, privileged=("drawn",))
+    drawn = [env.reset(seed=k)[1]["drawn"]["params.I1"] for k in range(40)]
+    assert min(drawn) > 0.0 and len(set(drawn)) == 40
+
+
 def test_reset_seed_draws_the_campaign_reproducibly():
     vary = {"vary": {"params": {"I1": {"relative": 0.2}}, "initial": {"pitch": {"uniform": [-0.1, 0.1]}}}}
-    a, b = (short("analytic", randomize=vary) for _ in range(2))
+    a, b = (short("analytic", randomize=vary, privileged=("drawn", "scenario")) for _ in range(2))
     oa, ia = a.reset(seed=7)
     ob, ib = b.reset(seed=7)
     assert ia["drawn"] == ib["drawn"] and np.array_equal(oa, ob)

@@ -48,8 +48,13 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
         if not active[i]:
             continue
         code = model[i]
-        a_tail, a_main, u_tail, u_main = episode.voltages(actions[i, 0], actions[i, 1], limits[i, 0], limits[i, 1])
         k = cond[i]
+        r = rate_state[i]  # TRMSEnv.step: the observer predicts this step (no commanded acceleration declared)
+        S = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11], k[12], k[13])  # SENSORS
+        ys, ps = conditions.advance(S, (r[0, 0], r[0, 1], r[0, 2]), (r[1, 0], r[1, 1], r[1, 2]), 0.0, 0.0)
+        r[0, 0], r[0, 1], r[0, 2] = ys
+        r[1, 0], r[1, 1], r[1, 2] = ps
+        a_tail, a_main, u_tail, u_main = episode.voltages(actions[i, 0], actions[i, 1], limits[i, 0], limits[i, 1])
         if k[DELAY] > 0.0:  # conditions.Delay
             u_tail, u_main, head[i] = conditions.delayed(line[i, : 2 * int(k[DELAY])], head[i], u_tail, u_main)
         m = MOTOR  # the DAC and the motors' dead zone (conditions.MotorInputs; zeros: the commands)
@@ -95,13 +100,10 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
             n[i] = step
         left = not within(bounds[i, 0], bounds[i, 1], yaw, pitch, yaw_rate, pitch_rate)
         # ---- TRMSEnv._observation: the sensors at sample n, the references at t_n ----
-        r = rate_state[i]
-        S = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11], k[12], k[13])  # SENSORS
         seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate, ys, ps = conditions.measure(
             S, noise[i, 0, step], noise[i, 1, step], (r[0, 0], r[0, 1], r[0, 2]), (r[1, 0], r[1, 1], r[1, 2]),
             yaw, pitch, yaw_rate, pitch_rate,
         )  # fmt: skip
-        ys, ps = conditions.advance(S, ys, ps, 0.0, 0.0)  # TRMSEnv: an observer knows no commanded acceleration
         r[0, 0], r[0, 1], r[0, 2] = ys
         r[1, 0], r[1, 1], r[1, 2] = ps
         t = step * dt[i]

@@ -17,7 +17,18 @@ Reward per step: ``-(w_yaw e_yaw^2 + w_pitch e_pitch^2 + w_effort |a|^2)`` with 
 error after the step [rad] (weights ``reward_weights``, default 1, 1, 0.01). ``terminated``: the state
 left the run's bounds or the plant failed (``info["diverged"]`` says how, the loop's record);
 ``truncated``: the scenario's run length is reached (``max_episode_steps`` may cut it shorter).
-``info``: the true state, the disturbance moments of the step, the time and the applied voltages.
+``info``: the true state, the disturbance moments of the step, the time and the applied voltages —
+nothing of what an episode drew for the plant: ``privileged=("scenario", "drawn")`` (either or both, by
+name) adds the episode's scenario and the campaign's drawn values to ``reset``'s info, for an agent or a
+study that is meant to know them.
+
+The observers (``sensors.rate = "kalman"`` or ``"eso"``) take the acceleration the controller commanded at
+each sample, as in the loop. An agent whose actions are voltages commands none: the observer is advanced
+with 0 (its disturbance state then carries every acceleration) unless the agent declares its commanded
+accelerations for the coming step with :meth:`TRMSEnv.command`; the project's controllers do
+(:func:`smpid_mujoco.envs.policy`), so an episode driven by one is its ``simulate`` run bit for bit under
+every sensor, observer and feed-forward option. :attr:`TRMSEnv.estimates` is the observers' disturbance
+estimate at the latest sample (0 without an observer).
 """
 
 from __future__ import annotations
@@ -43,6 +54,8 @@ from ..schema import PLANTS, Scenario
 OBSERVATION = ("yaw", "pitch", "yaw_rate", "pitch_rate", "yaw_ref", "pitch_ref", "yaw_ref_rate",
                "pitch_ref_rate", "yaw_ref_acc", "pitch_ref_acc")  # fmt: skip
 REWARD_WEIGHTS = {"yaw": 1.0, "pitch": 1.0, "effort": 0.01}
+PRIVILEGED = ("scenario", "drawn")  # what reset's info may add of the plant's truth, each by name
+REDRAWS = 1000  # draws of a randomised reset that may break a field's rule before reset gives up
 
 
 def scenario_for(scenario: str | Scenario, plant: str | None, model: str | None, actuation: str | None) -> Scenario:
@@ -53,11 +66,12 @@ def scenario_for(scenario: str | Scenario, plant: str | None, model: str | None,
     changes = {k: v for k, v in (("kind", plant), ("model", model), ("actuation", actuation)) if v is not None}
     if isinstance(scenario, Scenario):
         s = override(scenario, {"plant": changes}) if changes else scenario
-    elif isinstance(scenario, str):
-        s = load(scenario, [{"plant": changes}] if changes else [])
+    elif isinstance(scenario, str | os.PathLike):
+        s = load(os.fspath(scenario), [{"plant": changes}] if changes else [])
     else:
         raise InputError(
-            "scenario", f"must be a scenario name, a TOML file or a Scenario; got {type(scenario).__name__}"
+            "scenario",
+            f"must be a scenario name, a TOML file (str, path) or a Scenario; got {type(scenario).__name__}",
         )
     if s.plant.actuation != "rotor":
         raise InputError(
@@ -76,14 +90,20 @@ def voltage_limits(s: Scenario) -> tuple[float, float]:
 
 class TRMSEnv(gym.Env):
     """The TRMS of a scenario (module docstring). ``randomize``: a campaign (file, parsed TOML or
-    Campaign) whose ``[vary]`` is drawn at every reset from the environment's seed."""
+    Campaign) whose ``[vary]`` is drawn at every reset from the environment's seed; a draw that breaks a
+    field's rule (a normal draw below a positive field's bound, an inertia no rigid body has) is drawn
+    again, up to REDRAWS times (then reset raises the InputError naming the field). ``privileged``: the
+    names of PRIVILEGED that reset's info carries (module docstring)."""
 
     metadata = {"render_modes": ["rgb_array", "rerun"], "render_fps": 50}
 
     def __init__(self, scenario: str | Scenario = "paper-rotor", plant: str | None = "mujoco", model: str | None = None,
                  actuation: str | None = "rotor", randomize: Any = None, reward_weights: dict | None = None,
                  render_mode: str | None = None, recording: str = "trms-episode-{episode}.rrd",
-                 width: int = 640, height: int = 480):  # fmt: skip
+                 width: int = 640, height: int = 480, privileged: tuple[str, ...] = ()):  # fmt: skip
+        if isinstance(privileged, str) or not all(p in PRIVILEGED for p in privileged):
+            raise InputError("privileged", f"must be a tuple of names from {', '.join(PRIVILEGED)}; got {privileged!r}")
+        self.privileged = tuple(privileged)
         self.scenario = scenario_for(scenario, plant, model, actuation)
         self._campaign = _campaign(randomize, self.scenario) if randomize is not None else None
         weights = dict(REWARD_WEIGHTS)
@@ -105,6 +125,8 @@ class TRMSEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float64)
         self._episode = -1
         self._run: Scenario | None = None
+        self._commanded, self._voltages = (0.0, 0.0), None
+        self.last_observation: np.ndarray | None = None
 
     # ---- the loop, one sample at a time ----
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -113,8 +135,7 @@ class TRMSEnv(gym.Env):
         s = self.scenario
         drawn: dict = {}
         if self._campaign is not None:
-            case = int(self.np_random.integers(0, self._campaign.cases))
-            s, drawn = self._campaign.scenario(case, 0)
+            s, drawn = self._draw()
         self._run = s
         self._episode += 1
         self._plant = plant = make_plant(s)
@@ -128,9 +149,39 @@ class TRMSEnv(gym.Env):
         )
         self._sensors, self._delay, self._disturbance, self._motors = make_conditions(s, yaw0, pitch0, True)
         self._n = 0
+        self._commanded, self._voltages = (0.0, 0.0), None
         self._applied: list[tuple[float, float]] = []
         obs, state = self._observation()
-        return obs, {"state": state, "t": 0.0, "drawn": drawn, "scenario": s}
+        info = {"state": state, "t": 0.0}
+        for name, value in (("scenario", s), ("drawn", drawn)):
+            if name in self.privileged:
+                info[name] = value
+        return obs, info
+
+    def _draw(self) -> tuple[Scenario, dict]:
+        """A case of the campaign from the episode's generator, drawn again while it breaks a rule."""
+        for _ in range(REDRAWS):
+            case = int(self.np_random.integers(0, self._campaign.cases))
+            try:
+                return self._campaign.scenario(case, 0)
+            except InputError as exc:
+                broken = exc
+        raise broken
+
+    def command(self, v_yaw: float, v_pitch: float, voltages: tuple[float, float] | None = None) -> None:
+        """What the controller commanded at this sample, for the next :meth:`step` only: the accelerations
+        [rad/s^2] (yaw, pitch) the observers (kalman, eso) predict with, as the loop's do (module docstring;
+        without a call that step advances them with 0), and optionally the ``voltages`` (tail, main) [V]
+        the action stands for — applied as they are when the action is exactly their fractions of the
+        limits (u / limit * limit need not be u in floating point; any other action is scaled as usual)."""
+        self._commanded = (float(v_yaw), float(v_pitch))
+        self._voltages = None if voltages is None else (float(voltages[0]), float(voltages[1]))
+
+    @property
+    def estimates(self) -> tuple[float, float]:
+        """The observers' lumped disturbance accelerations (yaw, pitch) [rad/s^2] at the latest sample (0
+        without an observer): what the loop hands the law for ``disturbance_feedforward``."""
+        return self._sensors.disturbances if self._sensors is not None else (0.0, 0.0)
 
     @property
     def episode(self) -> dict:
@@ -146,12 +197,11 @@ class TRMSEnv(gym.Env):
         seen = state
         if self._sensors is not None:
             seen = self._sensors.measure(self._n, yaw, pitch, yaw_rate, pitch_rate)
-            # an observer here knows no commanded acceleration: the agent's actions are voltages
-            self._sensors.advance(0.0, 0.0)
         t = self._n * self._run.run.control_period
         ry, ry_d, ry_dd = self._refs[0](t)
         rp, rp_d, rp_dd = self._refs[1](t)
         obs = np.array([*seen, ry, rp, ry_d, rp_d, ry_dd, rp_dd, *self._plant.internal()], dtype=np.float64)
+        self.last_observation = obs.copy()
         return obs, dict(zip(("yaw", "pitch", "yaw_rate", "pitch_rate"), state))
 
     def step(self, action):
@@ -168,7 +218,15 @@ class TRMSEnv(gym.Env):
         if not np.isfinite(a).all():
             raise InputError("action", f"must be finite: (tail, main) in [-1, 1]; got {a.ravel().tolist()}")
         a_tail, a_main = (float(v) for v in a.reshape(2))
+        if self._sensors is not None:  # the observer predicts this step with what the controller commanded
+            self._sensors.advance(*self._commanded)
+        declared, self._commanded, self._voltages = self._voltages, (0.0, 0.0), None
         a_tail, a_main, u_tail, u_main = episode.voltages(a_tail, a_main, self._tail_limit, self._main_limit)
+        if declared is not None and (a_tail, a_main) == (
+            declared[0] / self._tail_limit,
+            declared[1] / self._main_limit,
+        ):
+            u_tail, u_main = declared  # the voltages this action stands for, to the bit (command)
         if self._delay is not None:
             u_tail, u_main = self._delay(u_tail, u_main)
         if self._motors is not None:  # the DAC and the motors' dead zone
