@@ -61,7 +61,7 @@ fair-study: $(VENV)/.installed-study
 # lab-rotor: the PID and the paper's law each tuned with the same budget for the voltage-limited TRMS under the
 # lab's sensors on the three models and +-20 % draws of the standard one (the controller believing the standard
 # model's published values); the best is written to scenarios/lab_rotor.toml, judged on every model and plant
-# and under +-20 % uncertainty: results/lab_rotor/ (≈ 17 min from scratch, seconds with its tunings in place)
+# and under +-20 % uncertainty: results/lab_rotor/ (≈ 17 min from scratch, seconds with tunings made by this code; a tuning of other code is re-tuned)
 lab-rotor: $(VENV)/.installed-test
 	$(BIN)/python scripts/lab_rotor.py --out results/lab_rotor
 

@@ -37,6 +37,7 @@ from smpid_mujoco.campaign.report import rate_text
 from smpid_mujoco.campaign.run import judge
 from smpid_mujoco.campaign.spec import Campaign
 from smpid_mujoco.campaign.tune import objective, tune, tuned_values
+from smpid_mujoco.errors import InputError
 from smpid_mujoco.outputs import Output
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -117,7 +118,14 @@ def _tune_variant(job):
     sets, fields = VARIANTS[name]
     t0 = time.perf_counter()
     tuning = dataclasses.replace(base, fixed={**base.fixed, **sets})
-    r = tune(tuning, fields, budget, out / name, seed=0, quiet=True, also=(uncertain_training(tuning),))
+    try:
+        r = tune(tuning, fields, budget, out / name, seed=0, quiet=True, also=(uncertain_training(tuning),))
+    except InputError as exc:  # the directory is a tuning by other code, of another base or another budget
+        if exc.field != "--out" or "holds another tuning" not in exc.message:
+            raise
+        print(f"{name}: {exc.message.split(';')[0]}: tuned afresh", flush=True)
+        shutil.rmtree(out / name)  # the script's own output
+        r = tune(tuning, fields, budget, out / name, seed=0, quiet=True, also=(uncertain_training(tuning),))
     print(f"{name}: tuned in {time.perf_counter() - t0:.0f} s", flush=True)
     return r
 

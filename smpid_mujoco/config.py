@@ -181,6 +181,26 @@ def _number(value: Any, path: str, meta: dict) -> float:
     raise InputError(path, f"must be {allowed}{unit}, got {v:g}")
 
 
+def field_rule(cls: type, dotted: str, data: dict) -> tuple[Any, dict]:
+    """The type hint and the metadata (unit, allowed range) of the field ``dotted`` of ``cls``, with the
+    tables of ``data`` selecting a variant's class (``params`` by ``plant.model``); KeyError where ``cls``
+    has no such field."""
+    tables = data
+    for part in dotted.split("."):
+        plan = {name: (hint, meta, is_class) for name, hint, meta, is_class in _plan(cls)}
+        hint, meta, is_class = plan[part]
+        if part in getattr(cls, "__variants__", {}):
+            hint, is_class = _variant_class(cls, part, tables, ""), True
+        if is_class:
+            cls, tables = hint, tables.get(part, {}) if isinstance(tables, dict) else {}
+    return hint, meta
+
+
+def check_value(value: Any, hint: Any, path: str, meta: dict) -> Any:
+    """``value`` as field ``path`` of type ``hint`` takes it, or the InputError that names its allowed range."""
+    return _convert(value, hint, path, meta)
+
+
 def _integer(value: Any, path: str, meta: dict) -> int:
     """A whole number within its bounds, compared exactly (a double cannot hold 2**63 - 1) and said as one."""
     if isinstance(value, bool) or not isinstance(value, int):

@@ -178,6 +178,20 @@ def check_distinct(outputs: list[Output], inputs: list[tuple[str, str | None]] =
                 raise InputError(o.option, f"names the input file of {option} ({path}); it would be overwritten")
 
 
+def check_apart(option: str, outputs: list[str | os.PathLike], inputs: list[tuple[str, str | None]]) -> None:
+    """No file a command will write (in a directory it was given: ``option``) may be one it reads — by
+    identity, so that another spelling or a link of the same file is caught too."""
+    read = {}
+    for what, path in inputs:
+        if path is not None and os.path.exists(path):
+            read.setdefault(_identity(os.fspath(path)), (what, path))
+    for out in outputs:
+        hit = read.get(_identity(os.fspath(out)))
+        if hit is not None:
+            raise InputError(option, f"{out} is the input {hit[0]} ({hit[1]}); it would be overwritten: give another "
+                             "directory")  # fmt: skip
+
+
 def json_safe(obj: Any) -> Any:
     """``obj`` with every NaN or infinity as None and numpy scalars, tuples and paths as plain JSON values."""
     if isinstance(obj, float):

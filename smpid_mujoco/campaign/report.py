@@ -290,4 +290,6 @@ def write_report(campaign: Campaign, table, out: Path, *, quiet: bool = False) -
         )
     if campaign.worst:
         replay_worst(campaign, table, out)
+    else:  # worst = 0: a recording left by an earlier report of the same runs is not this one's
+        (out / "worst.rrd").unlink(missing_ok=True)
     return summary

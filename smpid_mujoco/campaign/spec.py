@@ -416,10 +416,8 @@ def _a_valid_case(campaign: Campaign, point: int) -> Scenario:
     raise first
 
 
-def load_campaign(path: str | Path) -> Campaign:
-    """A campaign file, validated (InputError naming the field on anything wrong)."""
-    if not isinstance(path, str | os.PathLike):
-        raise InputError("CAMPAIGN", f"must be a path to a campaign .toml file; got {type(path).__name__}")
+def campaign_file(path: str | os.PathLike) -> Path:
+    """The file :func:`load_campaign` reads for ``path``: the path, or a shipped campaign's file by name."""
     p = Path(path)
     if isinstance(path, str) and not p.exists():
         from ..resources import campaign_files
@@ -427,12 +425,42 @@ def load_campaign(path: str | Path) -> Campaign:
         shipped = campaign_files()
         if path in shipped or path.replace("_", "-") in shipped:  # a campaign the package carries, by name
             p = Path(str(shipped[path.replace("_", "-")]))
+    return p
+
+
+def load_campaign(path: str | Path, option: str = "CAMPAIGN") -> Campaign:
+    """A campaign file, validated (InputError naming the field on anything wrong; ``option`` names the
+    file where it cannot be read)."""
+    if not isinstance(path, str | os.PathLike):
+        raise InputError(option, f"must be a path to a campaign .toml file; got {type(path).__name__}")
+    p = campaign_file(path)
     try:
         raw = p.read_bytes()
     except FileNotFoundError:
-        raise InputError("CAMPAIGN", f"no such file: {path}") from None
+        raise InputError(option, f"no such file: {path}") from None
     except OSError as exc:
-        raise InputError("CAMPAIGN", f"cannot read {path}: {exc.strerror or exc}") from None
-    data = read_toml(raw, str(path), "CAMPAIGN")
+        raise InputError(option, f"cannot read {path}: {exc.strerror or exc}") from None
+    data = read_toml(raw, str(path), option)
     data.setdefault("name", p.stem)
     return from_dict(data, where=p.parent)
+
+
+def input_files(
+    campaign: Campaign, source: str | os.PathLike | None, option: str = "CAMPAIGN"
+) -> list[tuple[str, str]]:
+    """Every file a campaign's runs read, as (what, path): its own file (``source``, where it came from one),
+    its base scenario's file and the CSV references that base and [set] name. No output may be one."""
+    files = []
+    if source is not None:
+        files.append((option, str(campaign_file(source))))
+    if isinstance(campaign.base, str) and campaign.base not in builtin_names():
+        files.append((f"{option}'s base", campaign.base))
+    try:
+        reference = scenario_data(campaign.base, [nested(campaign.fixed)], option="base")["reference"]
+    except InputError:
+        reference = {}
+    for axis in ("yaw", "pitch"):
+        f = (reference.get(axis) or {}).get("file")
+        if isinstance(f, str) and f:
+            files.append((f"reference.{axis}.file", f))
+    return files

@@ -15,6 +15,7 @@ by the system when its process ends, also by kill -9): a second one is refused a
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -28,10 +29,10 @@ import mujoco
 from .. import __version__
 from ..config import dict_to_toml
 from ..errors import InputError, OutputError
-from ..outputs import Output
+from ..outputs import Output, check_apart
 from ..schema import Scenario
 from .engines import engine
-from .spec import Campaign, load_campaign
+from .spec import Campaign, input_files, load_campaign
 
 
 @dataclass
@@ -43,30 +44,38 @@ class CampaignResult:
     summary: list[dict]
 
 
-def _resolved(campaign: Campaign) -> dict:
-    """Everything that decides the campaign's runs (module docstring), as TOML-able data."""
+def versions() -> dict:
+    """The versions that decide a run's numbers: the package's, its code's (resources.code_fingerprint),
+    MuJoCo's and NumPy's."""
     import numpy
 
-    from ..config import to_dict
     from ..resources import code_fingerprint
+
+    return {"smpid-mujoco": __version__, "code": code_fingerprint(), "mujoco": mujoco.__version__,
+            "numpy": numpy.__version__}  # fmt: skip
+
+
+def _resolved(campaign: Campaign) -> dict:
+    """Everything that decides the campaign's runs (module docstring), as TOML-able data."""
+    from ..config import to_dict
     from ..scenarios import load
 
     return {
         "campaign": campaign.to_toml_dict(),
         "base_scenario": to_dict(load(campaign.base) if not isinstance(campaign.base, Scenario) else campaign.base),
         # the code too: a resumed sweep never mixes shards of two codes under one version number
-        "versions": {
-            "smpid-mujoco": __version__,
-            "code": code_fingerprint(),
-            "mujoco": mujoco.__version__,
-            "numpy": numpy.__version__,
-        },  # fmt: skip
+        "versions": versions(),
     }
 
 
+# what the key leaves out: how many of the worst runs the report replays decides no run
+NOT_KEYED = ("worst",)
+
+
 def campaign_key(resolved: dict) -> str:
-    """The key of a resolved campaign: SHA-256 of its canonical JSON."""
-    text = json.dumps(resolved, sort_keys=True, separators=(",", ":"), default=str)
+    """The key of a resolved campaign: SHA-256 of its canonical JSON (NOT_KEYED left out)."""
+    keyed = {**resolved, "campaign": {k: v for k, v in resolved["campaign"].items() if k not in NOT_KEYED}}
+    text = json.dumps(keyed, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -80,6 +89,9 @@ class Store:
     def __init__(self, out: Path, campaign: Campaign):
         self.out, self.campaign = out, campaign
         self.shards = out / "shards"
+        # what this sweep makes, undone if it stops before its first shard (Store.close(undo=True))
+        self._made = [p for p in (out, self.shards) if not p.exists()]
+        self.written = 0
         try:
             self.shards.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -95,16 +107,19 @@ class Store:
             except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
                 previous = None
             if previous != self.key:
-                self.close()
+                self.close(undo=True)
                 raise InputError(
                     "--out",
                     f"{out} holds the shards of another campaign (or of another base scenario or other versions; see "
                     "its campaign.toml); give another directory, or remove it to start over",
                 )
+            if record.read_text() != dict_to_toml(resolved):  # the same runs, another report (NOT_KEYED)
+                Output(record, "--out").write_text(dict_to_toml(resolved))
         else:
+            self._made.append(record)
             foreign = [p for p in self.shards.glob("shard-*.parquet") if self._key_of(p) not in (None, self.key)]
             if foreign:
-                self.close()
+                self.close(undo=True)
                 raise InputError(
                     "--out", f"{out} holds {len(foreign)} shard(s) of another campaign (its campaign.toml is gone); "
                     "give another directory, or remove it to start over",
@@ -114,12 +129,19 @@ class Store:
         for stale in self.shards.glob(".*.part"):  # a shard half-written when a run was killed (the lock is ours)
             stale.unlink(missing_ok=True)
 
-    def close(self) -> None:
-        """Free DIR's lock (the file goes first, so that the directory is left as the campaign's alone)."""
+    def close(self, undo: bool = False) -> None:
+        """Free DIR's lock (the file goes first, so that the directory is left as the campaign's alone);
+        with ``undo``, where no shard was written, also remove what this sweep made (its campaign.toml,
+        shards/, DIR): a sweep that stopped before its engine ran leaves DIR as it found it."""
         if self._lock is not None:
             (self.shards / LOCK).unlink(missing_ok=True)
             os.close(self._lock)
             self._lock = None
+        if undo and not self.written:
+            for p in reversed(self._made):
+                with contextlib.suppress(OSError):
+                    p.rmdir() if p.is_dir() else p.unlink()
+            self._made = []
 
     def path(self, shard: int) -> Path:
         return self.shards / f"shard-{shard:06d}.parquet"
@@ -155,6 +177,7 @@ class Store:
         table = pa.Table.from_pylist(rows)
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), KEY: self.key.encode()})
         Output(self.path(shard), "--out").write(lambda f: pq.write_table(table, f), binary=True)
+        self.written += 1
 
     def table(self):
         import pyarrow as pa
@@ -176,6 +199,14 @@ def sweep(
 ) -> CampaignResult:
     """Run ``campaign`` (a Campaign or a campaign file) into ``out`` (module docstring); resumes.
     ``engine_name`` None: engines.default_engine (batch where the runs are lanes and numba compiles them)."""
+    for value, name, kinds in ((engine_name, "engine_name", str), (address, "address", str)):
+        if value is not None and not isinstance(value, kinds):
+            raise InputError(name, f"must be text or None; got {type(value).__name__}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)):
+        raise InputError("--workers", f"must be a whole number >= 1 or None; got {workers!r}")
+    if not isinstance(out, str | os.PathLike):
+        raise InputError("--out", f"must be a directory path; got {type(out).__name__}")
+    source = None if isinstance(campaign, Campaign) else campaign
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign)
     if engine_name is None:  # the fastest engine that takes the campaign's runs
@@ -194,11 +225,19 @@ def sweep(
         raise InputError("--out", f"{out} is not a directory")
     if workers is not None and workers < 1:
         raise InputError("--workers", f"must be >= 1, got {workers}")
+    # no output may be an input: the campaign file, its base scenario, the base's CSV references
+    check_apart("--out", [out / n for n in OUTPUTS], input_files(campaign, source))
     store = Store(out, campaign)
     try:
         return _run(campaign, store, out, run_engine, workers, address, quiet, report)
+    except BaseException:
+        store.close(undo=True)  # an engine that never started (a Dask scheduler not there) leaves nothing
+        raise
     finally:
         store.close()
+
+
+OUTPUTS = ("campaign.toml", "shards", "cases.parquet", "summary.md", "summary.png", "worst.rrd")
 
 
 def _lock(out: Path) -> int:
@@ -206,7 +245,10 @@ def _lock(out: Path) -> int:
     import fcntl
 
     path = out / "shards" / LOCK
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:  # a read-only file system, a directory not ours
+        raise OutputError("--out", f"cannot take {path}: {exc.strerror}; nothing was written") from None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
@@ -220,7 +262,7 @@ def _lock(out: Path) -> int:
 
 
 def _run(campaign, store, out, run_engine, workers, address, quiet, report) -> CampaignResult:
-    for name in ("cases.parquet", "summary.md", "summary.png", "worst.rrd"):
+    for name in OUTPUTS[2:]:
         Output(out / name, "--out").discard()  # each name checked (and the directory writable) before the run
     done = store.done()
     todo = [j for j in range(campaign.shards) if j not in done]

@@ -22,10 +22,11 @@ campaign's runs for another's unseen). Held-out: each at its own seed moved by t
 
 DIR gets ``evaluations.jsonl`` (every candidate evaluated: its values, success, cost, objective — written as
 it goes, so a stopped tuning started again with the same command reads back what it had and goes on from
-there), ``tune.json`` (what was asked: a second tuning into DIR must ask the same), ``tuned.toml`` (the base
-scenario with [set] and the tuned values: it loads in ``simulate``) and ``report.md`` (success against
-evaluations, the tuned values, and the base and tuned values' success on the training draws and on fresh
-draws of the held-out seed).
+there; a line that is not a whole record is left out), ``tune.json`` (what was asked, the base scenarios'
+every field and the code's versions: a second tuning into DIR must be the same, as a resumed sweep),
+``tuned.toml`` (the base scenario with [set] and the tuned values: it loads in ``simulate``) and
+``report.md`` (success against evaluations, the tuned values, and the base and tuned values' success on
+the training draws and on fresh draws of the held-out seed).
 """
 
 from __future__ import annotations
@@ -39,13 +40,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import dict_to_toml, nested
-from ..errors import InputError
-from ..outputs import Output
+from ..config import check_value, dict_to_toml, field_rule, nested
+from ..errors import InputError, OutputError
+from ..outputs import Output, check_apart
 from ..scenarios import controller_model, scenario_data
+from ..schema import Scenario
 from .report import rate_text
 from .run import run_rows
-from .spec import Campaign, load_campaign
+from .spec import Campaign, input_files, load_campaign
 
 # the fields' defaults without bounds: a decade either side of the base value (a positive number)
 DECADE = 10.0
@@ -57,6 +59,7 @@ class Field:
     low: float
     high: float
     base: float
+    integer: bool = False  # a whole-number field (sensors.delay, plant.dac_bits): its values rounded
 
     @property
     def log(self) -> bool:
@@ -69,17 +72,24 @@ class Field:
             return (math.log(value) - math.log(self.low)) / (math.log(self.high) - math.log(self.low))
         return (value - self.low) / (self.high - self.low)
 
-    def value(self, u: float) -> float:
-        """The field's value at u in [0, 1] of its range."""
+    def value(self, u: float) -> float | int:
+        """The field's value at u in [0, 1] of its range (the nearest whole number for an integer field)."""
         if self.log:
-            return float(math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low))))
-        return float(self.low + u * (self.high - self.low))
+            v = float(math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low))))
+        else:
+            v = float(self.low + u * (self.high - self.low))
+        return int(round(min(max(v, self.low), self.high))) if self.integer else v
 
 
-def parse_fields(text: str, campaign: Campaign) -> list[Field]:
+def parse_fields(text: str, campaign: Campaign, option: str = "--fields") -> list[Field]:
     """``name[=low:high],...``: each a number of the campaign's scenario (base and [set]); without bounds, a
-    decade either side of its (positive) base value."""
-    base = scenario_data(campaign.base, [nested(campaign.fixed)], option="--fields")
+    decade either side of its (positive) base value. Each bound is checked against the field's own allowed
+    range before anything runs (a candidate that breaks a rule between fields, an inertia no rigid body
+    has, is a failed candidate: every one of its runs refused); an integer field takes whole-number bounds
+    and its candidates are rounded."""
+    if not isinstance(text, str):
+        raise InputError(option, f"must be text, name[=low:high],...; got {type(text).__name__}")
+    base = scenario_data(campaign.base, [nested(campaign.fixed)], option=option)
     fields = []
     for item in (t.strip() for t in text.split(",")):
         if not item:
@@ -89,27 +99,42 @@ def parse_fields(text: str, campaign: Campaign) -> list[Field]:
         node = base
         for part in name.split("."):
             if not isinstance(node, dict) or part not in node:
-                raise InputError("--fields", f"{name}: the campaign's scenario has no such field")
+                raise InputError(option, f"{name}: the campaign's scenario has no such field")
             node = node[part]
         if isinstance(node, bool) or not isinstance(node, int | float):
-            raise InputError("--fields", f"{name}: only numbers can be tuned; it is {node!r}")
+            raise InputError(option, f"{name}: only numbers can be tuned; it is {node!r}")
+        try:
+            hint, meta = field_rule(Scenario, name, base)
+        except KeyError:
+            raise InputError(option, f"{name}: the campaign's scenario has no such field") from None
+        integer = hint is int
         value = float(node)
         if bounds:
             try:
                 low, high = (float(b) for b in bounds.split(":"))
             except ValueError:
-                raise InputError("--fields", f"{name}: bounds must be low:high, got {bounds!r}") from None
+                raise InputError(option, f"{name}: bounds must be low:high, got {bounds!r}") from None
         elif value > 0.0:
             low, high = value / DECADE, value * DECADE
+            if integer:
+                low, high = float(max(math.floor(low), 0)), float(math.ceil(high))
         else:
-            raise InputError("--fields", f"{name} = {value:g}: give its bounds as {name}=low:high")
+            raise InputError(option, f"{name} = {value:g}: give its bounds as {name}=low:high")
         if not (math.isfinite(low) and math.isfinite(high) and low < high):
-            raise InputError("--fields", f"{name}: bounds must be finite with low < high, got {low:g}:{high:g}")
-        fields.append(Field(name, low, high, value))
+            raise InputError(option, f"{name}: bounds must be finite with low < high, got {low:g}:{high:g}")
+        if integer and not (low.is_integer() and high.is_integer()):
+            raise InputError(option, f"{name}: a whole-number field; give whole bounds, got {low:g}:{high:g}")
+        for bound in (low, high):
+            try:
+                check_value(int(bound) if integer else bound, hint, name, meta)
+            except InputError as exc:
+                raise InputError(option, f"{name}={low:g}:{high:g}: the bound {bound:g} is outside the field's "
+                                 f"range: {exc}") from None  # fmt: skip
+        fields.append(Field(name, low, high, value, integer))
     if not fields:
-        raise InputError("--fields", "name at least one field, e.g. controller.yaw.lam=1:50")
+        raise InputError(option, "name at least one field, e.g. controller.yaw.lam=1:50")
     if len({f.name for f in fields}) != len(fields):
-        raise InputError("--fields", "a field is named twice")
+        raise InputError(option, "a field is named twice")
     return fields
 
 
@@ -123,9 +148,9 @@ def evaluate(campaign: Campaign | list[Campaign], values: list[dict]) -> list[tu
         successes, iae = [], []
         for member in campaigns:
             c = dataclasses.replace(member, fixed={**member.fixed, **v})
-            rows = run_rows(c, range(c.runs), batch=True)
+            rows = run_rows(c, range(c.runs), batch=True)  # a run whose scenario breaks a rule: refused, failed
             successes += [bool(r["success"]) for r in rows]
-            worst = c.scenario(0, 0)[0].run.duration * math.pi  # the IAE of a run that has none (diverged early)
+            worst = _duration(c, member) * math.pi  # the IAE of a run that has none (diverged early, refused)
             iae += [
                 sum(
                     worst if r.get(f"{a}.iae") is None or not math.isfinite(r[f"{a}.iae"]) else r[f"{a}.iae"]
@@ -138,6 +163,16 @@ def evaluate(campaign: Campaign | list[Campaign], values: list[dict]) -> list[tu
 
 
 AX = ("yaw", "pitch")
+
+
+def _duration(candidate: Campaign, member: Campaign) -> float:
+    """The run length of a candidate's first run, or the campaign's where the candidate breaks a rule."""
+    for c in (candidate, member):
+        try:
+            return c.scenario(0, 0)[0].run.duration
+        except InputError:
+            continue
+    return 0.0
 
 
 def objective(success: float, cost: float, runs: int) -> float:
@@ -155,6 +190,18 @@ class TuneResult:
     out: Path
 
 
+def _whole(value, option: str, *, none: bool = False) -> int | None:
+    """A seed or a budget: a whole number >= 0 (None where ``none``), else an InputError naming ``option``."""
+    if value is None and none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise InputError(option, f"must be a whole number >= 0; got {value!r}")
+    return value
+
+
+OUTPUTS = ("tune.json", "evaluations.jsonl", "tuned.toml", "report.md")
+
+
 def tune(
     campaign: Campaign | str | os.PathLike,
     fields: str | list[Field],
@@ -167,17 +214,41 @@ def tune(
     also: tuple = (),
 ) -> TuneResult:
     """Tune ``fields`` of ``campaign`` (and of the ``also`` campaigns, their runs pooled with its) with at
-    most ``budget`` runs (module docstring) into ``out``."""
+    most ``budget`` runs (module docstring) into ``out``. Everything is checked before the first run: the
+    arguments, each field's bounds, that no output is an input, that no pooled campaign is another's twin
+    and that no training draws are held-out draws; DIR is another tuning's (refused) unless it was made
+    by the same command on the same base scenario with the same code."""
     from scipy.optimize import differential_evolution
 
+    from .sweep import versions
+
+    budget, seed = _whole(budget, "--budget"), _whole(seed, "--seed")
+    held_out_seed = _whole(held_out_seed, "--held-out-seed", none=True)
+    if not isinstance(out, str | os.PathLike):
+        raise InputError("--out", f"must be a directory path; got {type(out).__name__}")
+    if isinstance(also, str | os.PathLike | Campaign):
+        also = (also,)
+    source = None if isinstance(campaign, Campaign) else campaign
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign)
-    others = [c if isinstance(c, Campaign) else load_campaign(c) for c in also]
+    others, reads = [], input_files(campaign, source)
+    for c in also:
+        other = c if isinstance(c, Campaign) else load_campaign(c, option="--also")
+        others.append(other)
+        reads += input_files(other, None if isinstance(c, Campaign) else c, option=f"--also {other.name}")
     if isinstance(fields, str):
         fields = parse_fields(fields, campaign)
-    for other in others:  # every field is a number of each campaign's scenario
-        parse_fields(",".join(f"{f.name}={f.low!r}:{f.high!r}" for f in fields), other)
+    for c, other in zip(also, others):  # every field is a number of each campaign's scenario
+        named = c if isinstance(c, Campaign) else os.fspath(c)
+        text = ",".join(f"{f.name}={f.low!r}:{f.high!r}" for f in fields)
+        parse_fields(text, other, option=f"--also {named if isinstance(named, str) else other.name}")
     pooled = [campaign, *others]
+    records = [_record(c) for c in pooled]
+    for i, a in enumerate(records):
+        for j in range(i):
+            if a == records[j]:
+                raise InputError("--also", f"campaign {pooled[i].name} is campaign {pooled[j].name} again: its runs "
+                                 "would be pooled twice")  # fmt: skip
     runs = sum(c.runs for c in pooled)
     d = len(fields)
     per_generation = max(5, 3 * d)  # candidates per generation
@@ -189,19 +260,60 @@ def tune(
             f"runs; allowed: >= {2 * per_generation * runs} (or fewer cases)",
         )
     held_out_seed = campaign.seed + 1 if held_out_seed is None else held_out_seed
-    if held_out_seed == campaign.seed:
+    offset = held_out_seed - campaign.seed
+    if offset == 0:
         raise InputError("--held-out-seed", f"must differ from the campaign's seed {campaign.seed}")
+    training, held = [c.seed for c in pooled], [c.seed + offset for c in pooled]
+    if min(held) < 0:
+        raise InputError("--held-out-seed", f"moves campaign {pooled[held.index(min(held))].name}'s seed below 0")
+    shared = sorted(set(training) & set(held))
+    if shared:
+        raise InputError(
+            "--held-out-seed" if not others else "--also",
+            f"the held-out draws (seeds {', '.join(map(str, held))}) would include training draws (seeds "
+            f"{', '.join(map(str, training))}): seed {shared[0]} is both; give the campaigns seeds apart",
+        )
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"{out} is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    check_apart("--out", [out / name for name in OUTPUTS], reads)
+    log = out / "evaluations.jsonl"
+    if log.exists() and not log.is_file():
+        raise InputError("--out", f"{log} is not a regular file; tune appends its evaluations there")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError("--out", f"cannot make {out}: {exc.strerror}") from None
+    reserved = {name: Output(out / name, "--out") for name in ("tuned.toml", "report.md")}  # checked now
     asked = {"campaign": campaign.to_toml_dict(), "fields": [dataclasses.asdict(f) for f in fields],
-             "budget": budget, "seed": seed, "held_out_seed": held_out_seed}  # fmt: skip
+             "budget": budget, "seed": seed, "held_out_seed": held_out_seed,
+             "base_scenario": records[0]["base_scenario"], "versions": versions()}  # fmt: skip
     if others:  # (absent without: an earlier tuning's directory still resumes)
         asked["also"] = [c.to_toml_dict() for c in others]
-    _check_asked(out / "tune.json", asked)
+        asked["also_base_scenarios"] = [r["base_scenario"] for r in records[1:]]
+    try:
+        _check_asked(out / "tune.json", asked)
+        known = _read_log(log)
+        return _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation,
+                     generations, known, reserved, differential_evolution)  # fmt: skip
+    finally:
+        for r in reserved.values():
+            r.discard()
+
+
+def _record(c: Campaign) -> dict:
+    """What decides a campaign's runs: its layers and its base scenario's every field."""
+    from ..config import to_dict
+    from ..scenarios import load
+
+    base = c.base if isinstance(c.base, Scenario) else load(c.base, option="base")
+    return {"campaign": json.loads(json.dumps(c.to_toml_dict(), default=str)), "base_scenario": to_dict(base)}
+
+
+def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation, generations,
+          known, reserved, differential_evolution) -> TuneResult:  # fmt: skip
     log = out / "evaluations.jsonl"
-    known = _read_log(log)
+    d = len(fields)
 
     def values_of(u) -> dict:
         return {f.name: f.value(float(x)) for f, x in zip(fields, u)}
@@ -211,28 +323,38 @@ def tune(
     if not quiet:
         from tqdm import tqdm
 
-        bar = tqdm(total=generations * per_generation, unit="candidate", desc="tune", leave=False)
+        bar = tqdm(total=generations * per_generation * runs, unit="run", desc="tune", leave=False)
 
     def f(U: np.ndarray) -> np.ndarray:
         U = np.atleast_2d(U.T).T if U.ndim == 1 else U
         candidates = [values_of(U[:, j]) for j in range(U.shape[1])]
         keys = [json.dumps([candidate[k] for k in candidate]) for candidate in candidates]
-        todo = [c for c, k in zip(candidates, keys) if k not in known]
-        fresh = dict(zip((json.dumps(list(c.values())) for c in todo), evaluate(pooled, todo)))
+        todo = {}
+        for c, k in zip(candidates, keys):
+            if k not in known:
+                todo.setdefault(k, c)  # (two candidates rounded to one integer: evaluated once)
+        fresh = {}
+        for k, c in todo.items():  # one candidate at a time: its runs are one batch, the bar moves per candidate
+            fresh[k] = evaluate(pooled, [c])[0]
+            if bar is not None:
+                bar.update(runs)
         scores = []
-        with open(log, "a") as fh:
-            for candidate, key in zip(candidates, keys):
-                if key not in known:
-                    success, cost = fresh[key]
-                    known[key] = {"values": candidate, "success": success, "cost": cost,
-                                  "objective": objective(success, cost, runs)}  # fmt: skip
-                    fh.write(json.dumps(known[key]) + "\n")
-                evaluations.append(known[key])
-                scores.append(known[key]["objective"])
-            fh.flush()
-            os.fsync(fh.fileno())
+        try:
+            with open(log, "a") as fh:
+                for candidate, key in zip(candidates, keys):
+                    if key not in known:
+                        success, cost = fresh[key]
+                        known[key] = {"values": candidate, "success": success, "cost": cost,
+                                      "objective": objective(success, cost, runs)}  # fmt: skip
+                        fh.write(json.dumps(known[key]) + "\n")
+                    evaluations.append(known[key])
+                    scores.append(known[key]["objective"])
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:
+            raise OutputError("--out", f"cannot write {log}: {exc.strerror}; the evaluations before are kept") from None
         if bar is not None:
-            bar.update(len(candidates))
+            bar.update(runs * (len(candidates) - len(todo)))
         return np.array(scores)
 
     # the base values are one of the first generation's candidates (where inside the bounds): the tuned
@@ -252,18 +374,25 @@ def tune(
     fresh_draws = [dataclasses.replace(c, seed=c.seed + held_out_seed - campaign.seed) for c in pooled]
     training = dict(zip(("base", "tuned"), evaluate(pooled, [base_values, tuned])))
     held_out = dict(zip(("base", "tuned"), evaluate(fresh_draws, [base_values, tuned])))
-    _write(out / "tuned.toml", _tuned_toml(campaign, tuned))
+    reserved["tuned.toml"].write_text(_tuned_toml(campaign, tuned))
     res = TuneResult(fields, tuned, evaluations, training, held_out, out)
-    _write(out / "report.md", report(res, pooled, held_out_seed, per_generation, result.nit))
+    reserved["report.md"].write_text(report(res, pooled, held_out_seed, per_generation, result.nit))
     return res
 
 
 def _check_asked(path: Path, asked: dict) -> None:
     """A tuning resumed into DIR must be the same tuning (its evaluations would answer another question)."""
-    text = json.dumps(asked, sort_keys=True, indent=1)
+    text = json.dumps(asked, sort_keys=True, indent=1, default=str)
     if path.exists():
-        if path.read_text() != text:
-            raise InputError("--out", f"{path.parent} holds another tuning (see its tune.json); give another directory")
+        try:
+            previous = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise InputError("--out", f"{path} cannot be read as a tuning's record ({exc}); remove {path.parent} "
+                             "to start over, or give another directory") from None  # fmt: skip
+        if previous != json.loads(text):
+            differs = sorted(k for k in set(previous) | set(asked) if previous.get(k) != json.loads(text).get(k))
+            raise InputError("--out", f"{path.parent} holds another tuning ({', '.join(differs)} differ: see its "
+                             "tune.json); give another directory, or remove it to start over")  # fmt: skip
         return
     _write(path, text)
 
@@ -280,16 +409,35 @@ def tuned_values(out: str | os.PathLike) -> dict:
 
 
 def _read_log(path: Path) -> dict:
-    """The evaluations a stopped tuning had made, by their values (a torn last line is left out)."""
+    """The evaluations a stopped tuning had made, by their values. A line that is not a whole record (a
+    torn last line, a line edited by hand) is left out: its candidate is evaluated again."""
     known = {}
     if path.exists():
-        for line in path.read_text().splitlines():
+        try:
+            text = path.read_text(errors="replace")
+        except OSError as exc:
+            raise InputError("--out", f"cannot read {path}: {exc.strerror}") from None
+        for line in text.splitlines():
             try:
                 e = json.loads(line)
-            except json.JSONDecodeError:
+            except ValueError:
                 continue
-            known[json.dumps(list(e["values"].values()))] = e
+            if _whole_record(e):
+                known[json.dumps(list(e["values"].values()))] = e
     return known
+
+
+def _whole_record(e) -> bool:
+    """An evaluation as tune writes it: its values (numbers by field) and its success, cost and objective."""
+
+    def number(v) -> bool:
+        return not isinstance(v, bool) and isinstance(v, int | float) and math.isfinite(v)
+
+    return (
+        isinstance(e, dict) and isinstance(e.get("values"), dict) and bool(e["values"])
+        and all(number(v) for v in e["values"].values())
+        and all(number(e.get(k)) for k in ("success", "cost", "objective"))
+    )  # fmt: skip
 
 
 def _write(path: Path, text: str) -> None:

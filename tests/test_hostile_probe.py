@@ -1,0 +1,293 @@
+"""The reproducers of the hostile probe on tune, sweep and their files (E01-E05, E15-E23, E26 of the
+issue "Every path honest and every input safe"): each failed before its fix. ``TC`` is the probe's small
+campaign: base trms-rotor on the analytic plant, 4 cases, seed 7, 2 s runs; ``F`` tunes the yaw's lambda
+with a budget of 40 runs (two generations of five candidates)."""
+
+import json
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+
+import pytest
+from conftest import one_line_error, run_cli
+
+import smpid_mujoco as sm
+from smpid_mujoco.errors import InputError
+from smpid_mujoco.resources import scenario_files
+
+TC = 'base = "{base}"\ncases = 4\nseed = {seed}\n[set]\nplant.kind = "analytic"\nrun.duration = 2.0\n'
+F = ("--fields", "controller.yaw.lam=0.5:5", "--budget", "40", "--quiet")
+
+
+@pytest.fixture(autouse=True)
+def in_tmp(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def campaign(path, base="trms-rotor", seed=7) -> str:
+    with open(path, "w") as f:
+        f.write(TC.format(base=base, seed=seed))
+    return str(path)
+
+
+def base_file(path) -> str:
+    shutil.copy(str(scenario_files()["trms-rotor"]), path)
+    return str(path)
+
+
+# ---- E01, E02, E23: no output names an input ----
+@pytest.mark.parametrize("name", ["tuned.toml", "report.md", "tune.json", "evaluations.jsonl"])
+def test_e01_tune_refuses_an_output_that_is_its_campaign(in_tmp, name):
+    campaign(name)
+    before = (in_tmp / name).read_text()
+    code, _, err = run_cli("tune", name, *F, "--out", ".")
+    assert code == 2
+    one_line_error(err, f"--out: {name} is the input CAMPAIGN ({name}); it would be overwritten")
+    assert (in_tmp / name).read_text() == before and sorted(os.listdir(in_tmp)) == [name]
+
+
+def test_e01_tune_refuses_an_output_that_is_its_base_scenario_or_an_also_campaign(in_tmp):
+    before = (in_tmp / base_file("tuned.toml")).read_text()
+    campaign("c.toml", base="tuned.toml")
+    code, _, err = run_cli("tune", "c.toml", *F, "--out", ".")
+    assert code == 2
+    one_line_error(err, "--out: tuned.toml is the input CAMPAIGN's base")
+    assert (in_tmp / "tuned.toml").read_text() == before
+    campaign("d.toml")
+    campaign("report.md", seed=20)
+    code, _, err = run_cli("tune", "d.toml", *F[:3], "80", "--also", "report.md", "--out", ".")
+    assert code == 2
+    one_line_error(err, "--out: report.md is the input --also")
+
+
+@pytest.mark.parametrize("name", ["summary.md", "cases.parquet", "campaign.toml"])
+def test_e02_e23_sweep_refuses_an_output_that_is_its_base_or_its_campaign(in_tmp, name):
+    base_file(name)
+    campaign("c.toml", base=name)
+    before = (in_tmp / name).read_bytes()
+    code, _, err = run_cli("sweep", "c.toml", "--out", ".", "--quiet")
+    assert code == 2
+    one_line_error(err, f"--out: {name} is the input CAMPAIGN's base ({name})")
+    assert (in_tmp / name).read_bytes() == before and sorted(os.listdir(in_tmp)) == sorted(["c.toml", name])
+    os.remove(name)
+    campaign("campaign.toml")  # the user's own campaign file named as the record
+    code, _, err = run_cli("sweep", "campaign.toml", "--out", ".", "--quiet")
+    assert code == 2
+    one_line_error(err, "--out: campaign.toml is the input CAMPAIGN (campaign.toml)")
+
+
+def test_e02_sweep_refuses_an_output_that_is_a_reference_csv(in_tmp):
+    (in_tmp / "summary.md").write_text("t,yaw,pitch\n0,0.1,0.1\n10,0.2,0.2\n")
+    with open("c.toml", "w") as f:
+        f.write(TC.format(base="trms-rotor", seed=7) + 'reference.yaw.waveform = "csv"\n'
+                'reference.yaw.file = "summary.md"\n')  # fmt: skip
+    code, _, err = run_cli("sweep", "c.toml", "--out", ".", "--quiet")
+    assert code == 2
+    one_line_error(err, "--out: summary.md is the input reference.yaw.file")
+
+
+# ---- E03: a tuning resumed on an edited base scenario is another tuning ----
+def test_e03_tune_refuses_to_resume_on_an_edited_base(in_tmp):
+    base_file("base.toml")
+    campaign("c.toml", base="base.toml")
+    assert run_cli("tune", "c.toml", *F, "--out", "o")[0] == 0
+    record = json.loads((in_tmp / "o" / "tune.json").read_text())
+    assert record["base_scenario"]["reference"]["yaw"]["setpoint"] == 0.4 and "code" in record["versions"]
+    text = (in_tmp / "base.toml").read_text().replace("[reference.yaw]\n", "[reference.yaw]\nsetpoint = 3.0\n", 1)
+    (in_tmp / "base.toml").write_text(text)
+    for f in ("report.md", "tuned.toml"):
+        os.remove(in_tmp / "o" / f)
+    code, _, err = run_cli("tune", "c.toml", *F, "--out", "o")
+    assert code == 2
+    one_line_error(err, "--out: o holds another tuning (base_scenario differ")
+
+
+# ---- E04, E05: pooled campaigns that share draws ----
+def test_e04_e05_pooled_draws_that_are_held_out_draws_or_twins_are_refused(in_tmp):
+    campaign("c.toml")
+    campaign("b.toml", seed=8)
+    code, _, err = run_cli("tune", "c.toml", *F[:2], "--budget", "80", "--quiet", "--also", "b.toml", "--out", "o")
+    assert code == 2
+    one_line_error(err, "--also: the held-out draws (seeds 8, 9) would include training draws (seeds 7, 8)")
+    code, _, err = run_cli("tune", "c.toml", *F[:2], "--budget", "80", "--quiet", "--also", "c.toml", "--out", "o")
+    assert code == 2
+    one_line_error(err, "--also: campaign c is campaign c again: its runs would be pooled twice")
+    assert not os.path.exists("o")
+
+
+# ---- E15, E16: a file system that refuses writes ----
+def test_e15_a_finished_campaign_resumed_read_only_is_exit_4_in_one_line(tmp_path):
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(disk)], capture_output=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here ({r.stderr.decode().strip()})")
+    try:
+        c = campaign(disk / "c.toml")
+        assert run_cli("sweep", c, "--out", disk / "o", "--quiet")[0] == 0
+        subprocess.run(["mount", "-o", "remount,ro", str(disk)], check=True)
+        code, _, err = run_cli("sweep", c, "--out", disk / "o", "--quiet")
+        assert code == 4
+        one_line_error(err, "Read-only file system")
+    finally:
+        subprocess.run(["umount", str(disk)], check=True)
+
+
+def test_e16_a_full_disk_at_the_evaluations_is_exit_4_and_keeps_them(in_tmp):
+    campaign("c.toml")
+    os.makedirs("o")
+    with open("o/evaluations.jsonl", "w") as f:  # records of candidates this tuning never makes (lam > 5)
+        for k in range(80):
+            f.write(json.dumps({"values": {"controller.yaw.lam": 100.0 + k}, "success": 0.0, "cost": 1.0,
+                                "objective": 1.0}) + "\n")  # fmt: skip
+    seeded = os.path.getsize("o/evaluations.jsonl")
+    assert 6000 < seeded < 7400
+
+    def limit():  # a file-size limit: a write past it fails with EFBIG, as on a full disk
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (7500, 7500))
+
+    r = subprocess.run([sys.executable, "-m", "smpid_mujoco", "tune", "c.toml", *F, "--out", "o"], cwd=in_tmp,
+                       capture_output=True, text=True, timeout=300, preexec_fn=limit)  # fmt: skip
+    assert r.returncode == 4, r.stderr
+    one_line_error(r.stderr, "--out: cannot write o/evaluations.jsonl: File too large; the evaluations before are kept")
+    assert sorted(os.listdir(in_tmp / "o")) == ["evaluations.jsonl", "tune.json"]
+    assert os.path.getsize("o/evaluations.jsonl") <= 7500
+
+
+# ---- E17, E19, E20, E26: arguments refused up front, in one line ----
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (("--seed", "-1"), "--seed: must be a whole number >= 0; got -1"),
+        (("--held-out-seed", "-1"), "--held-out-seed: must be a whole number >= 0; got -1"),
+        (("--out", "/proc/o"), "--out: cannot make /proc/o"),
+        (("--also", "nope.toml"), "--also: no such file: nope.toml"),
+    ],
+)
+def test_e17_e19_e26_bad_arguments_are_refused_before_anything_runs(in_tmp, args, says):
+    campaign("c.toml")
+    code, _, err = run_cli("tune", "c.toml", *F, *(("--out", "o") if "--out" not in args else ()), *args)
+    assert code == 2
+    one_line_error(err, says)
+    assert not os.path.exists("o")
+
+
+def test_e19_an_evaluations_file_that_is_a_directory_is_refused(in_tmp):
+    campaign("c.toml")
+    os.makedirs("o/evaluations.jsonl")
+    code, _, err = run_cli("tune", "c.toml", *F, "--out", "o")
+    assert code == 2
+    one_line_error(err, "--out: o/evaluations.jsonl is not a regular file")
+
+
+def test_e26_a_field_missing_from_an_also_campaign_names_it(in_tmp):
+    campaign("c.toml")
+    with open("b.toml", "w") as f:
+        f.write('base = "paper"\ncases = 4\nseed = 20\n[set]\nrun.duration = 2.0\nplant.kind = "analytic"\n')
+    code, _, err = run_cli("tune", "c.toml", "--fields", "plant.dac_bits=8:12", "--budget", "80", "--also", "b.toml",
+                           "--out", "o", "--quiet")  # fmt: skip
+    assert code == 0, err  # paper has the field too
+    code, _, err = run_cli("tune", "c.toml", "--fields", "controller.yaw.nope=1:2", "--budget", "80", "--out", "p")
+    assert code == 2
+    one_line_error(err, "--fields: controller.yaw.nope: the campaign's scenario has no such field")
+    os.makedirs("q")
+    with open("q/tune.json", "w") as f:
+        f.write('{"torn')
+    code, _, err = run_cli("tune", "c.toml", *F, "--out", "q")
+    assert code == 2
+    one_line_error(err, "--out: q/tune.json cannot be read as a tuning's record")
+
+
+@pytest.mark.parametrize(
+    "call, says",
+    [
+        (lambda: sm.sweep("robustness", "out", workers="2"), "--workers: must be a whole number >= 1 or None"),
+        (lambda: sm.sweep("robustness", 5), "--out: must be a directory path; got int"),
+        (lambda: sm.sweep("robustness", "out", engine_name=3), "engine_name: must be text or None"),
+    ],
+)
+def test_e20_sweep_s_python_arguments_are_input_errors(in_tmp, call, says):
+    with pytest.raises(InputError, match=says):
+        call()
+    assert not os.path.exists("out")
+
+
+# ---- E18: an evaluations file with lines that are not records ----
+def test_e18_lines_that_are_not_evaluations_are_left_out_on_resume(in_tmp):
+    campaign("c.toml")
+    assert run_cli("tune", "c.toml", *F, "--out", "o")[0] == 0
+    log = in_tmp / "o" / "evaluations.jsonl"
+    whole = log.read_text()
+    first = json.loads(whole.splitlines()[0])
+    with open(log, "ab") as f:
+        f.write(b'{}\n[1, 2]\n{"values": 3}\n{"values": {"controller.yaw.lam": 1.0}}\n\x00\xff garbage\n')
+    code, out, err = run_cli("tune", "c.toml", *F[:-1], "--out", "o")
+    assert code == 0, err
+    again = json.loads((in_tmp / "o" / "tune.json").read_text())
+    assert again["budget"] == 40 and first["values"]["controller.yaw.lam"] > 0
+
+
+# ---- E21: bounds, rule-breaking candidates and integer fields ----
+def test_e21_a_bound_outside_the_field_s_range_is_refused_before_anything_runs(in_tmp):
+    campaign("c.toml")
+    code, _, err = run_cli("tune", "c.toml", "--fields", "controller.yaw.lam=-5:5", "--budget", "40", "--out", "o")
+    assert code == 2
+    one_line_error(err, "--fields: controller.yaw.lam=-5:5: the bound -5 is outside the field's range: "
+                        "controller.yaw.lam: must be > 0 and <= 10000 1/s")  # fmt: skip
+    assert not os.path.exists("o")
+
+
+def test_e21_candidates_that_break_a_rule_fail_and_integer_fields_are_tuned_as_integers(in_tmp):
+    campaign("c.toml")
+    # I1 below I2 + m d^2 is no rigid body: those candidates' runs are refused, counted as failed
+    code, _, err = run_cli("tune", "c.toml", "--fields", "params.I1=0.001:0.5", "--budget", "40", "--out", "o",
+                           "--quiet")  # fmt: skip
+    assert code == 0, err
+    rows = [json.loads(x) for x in (in_tmp / "o" / "evaluations.jsonl").read_text().splitlines()]
+    broken = [r for r in rows if r["values"]["params.I1"] < 0.0211642]
+    assert broken and all(r["success"] == 0.0 for r in broken)
+    code, _, err = run_cli("tune", "c.toml", "--fields", "sensors.delay=0:3,plant.dac_bits=8:16", "--budget", "120",
+                           "--out", "i", "--quiet")  # fmt: skip
+    assert code == 0, err
+    rows = [json.loads(x) for x in (in_tmp / "i" / "evaluations.jsonl").read_text().splitlines()]
+    delays = {r["values"]["sensors.delay"] for r in rows}
+    assert all(isinstance(v, int) for r in rows for v in r["values"].values())
+    assert delays <= {0, 1, 2, 3} and len(delays) > 1
+    code, _, err = run_cli("tune", "c.toml", "--fields", "sensors.delay=0.5:3", "--budget", "40", "--out", "j")
+    assert code == 2
+    one_line_error(err, "--fields: sensors.delay: a whole-number field; give whole bounds, got 0.5:3")
+
+
+# ---- E22: a sweep whose engine never starts leaves nothing ----
+def test_e22_a_dask_scheduler_that_is_not_there_leaves_no_campaign_behind(in_tmp):
+    from conftest import free_port
+
+    campaign("c.toml")
+    code, _, err = run_cli("sweep", "c.toml", "--out", "o", "--engine", "dask", "--address",
+                           f"tcp://127.0.0.1:{free_port()}", "--quiet")  # fmt: skip
+    assert code == 2
+    one_line_error(err, "--address: no Dask scheduler answered")
+    assert not os.path.exists("o")
+    with open("c.toml", "w") as f:  # the corrected campaign: runs, not "another campaign"
+        f.write("worst = 0\n" + TC.format(base="trms-rotor", seed=7))
+    assert run_cli("sweep", "c.toml", "--out", "o", "--quiet")[0] == 0
+
+
+def test_e23_editing_only_worst_resumes_the_campaign(in_tmp):
+    campaign("c.toml")
+    assert run_cli("sweep", "c.toml", "--out", "o", "--quiet")[0] == 0
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(in_tmp / "o" / "cases.parquet")
+    assert (in_tmp / "o" / "worst.rrd").exists()
+    with open("c.toml", "w") as f:
+        f.write("worst = 0\n" + TC.format(base="trms-rotor", seed=7))
+    code, _, err = run_cli("sweep", "c.toml", "--out", "o", "--quiet")
+    assert code == 0, err
+    assert "worst = 0" in (in_tmp / "o" / "campaign.toml").read_text()
+    assert pq.read_table(in_tmp / "o" / "cases.parquet").equals(table) and not (in_tmp / "o" / "worst.rrd").exists()
