@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .config import parse_assignment, to_toml
+from .config import parse_assignment
 from .engines.loop import make_plant, simulate, validate
 from .errors import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_OUTPUT_FAILED, InputError, Interrupted, OutputError
 from .inputs import read_inputs
 from .outputs import Output, check_distinct, json_safe, remove_temporaries
-from .scenarios import builtin_names, load
+from .scenarios import builtin_names, load, shown_toml
 from .schema import ACTUATIONS, CONTROLLERS, MODEL_NAMES, PLANTS
 from .summary import format_table, summary
 
@@ -668,7 +668,7 @@ def cmd_excite(args) -> int:
 
 def cmd_scenarios(args) -> int:
     if args.show:
-        print(to_toml(load(args.show, option="--show")))
+        print(shown_toml(load(args.show, option="--show")))
         return 0
     for name in builtin_names():
         print(f"{name:<14} {load(name).description}")

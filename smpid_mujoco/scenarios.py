@@ -202,3 +202,29 @@ def load_scenario(name_or_path: str = "paper", overrides: dict[str, Any] | None 
         leaf[parts[-1]] = value
         nested.append(node)
     return load(name_or_path, nested)
+
+
+def shown_toml(scenario: Scenario) -> str:
+    """The scenario as an annotated TOML file that loads back to it (``scenarios --show``), with every
+    field of ``[controller.model]`` that loading resolves from the plant anyway (the plant's model, its
+    [params] value) left as a comment: editing ``[params]`` in the printed file then moves the belief with
+    the plant, as in the file it came from; a field the belief holds apart is printed as a setting."""
+    from .config import to_toml
+
+    data = to_dict(scenario)
+    resolved = controller_model(data, None)
+    belief = data["controller"]["model"]
+    lines, table = [], ""
+    for line in to_toml(scenario).splitlines():
+        if line.startswith("["):
+            table = line.strip("[]")
+            if table == "controller.model":
+                lines += ["# What the controller believes. A commented field is what loading resolves from the plant",
+                          "# (plant.model, [params]): edit [params] and the belief follows."]  # fmt: skip
+        key = line.split("=", 1)[0].strip() if "=" in line and not line.startswith("[") else None
+        if key is not None and table in ("controller.model", "controller.model.params"):
+            mine, loaded = (belief, resolved) if table == "controller.model" else (belief["params"], resolved["params"])
+            if mine.get(key) == loaded.get(key):
+                line = "# " + line
+        lines.append(line)
+    return "\n".join(lines)

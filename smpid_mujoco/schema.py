@@ -127,8 +127,9 @@ class PlantConfig:
     )
     friction_velocity: float = setting(1e-3, "rad/s", "velocity scale of the smooth friction", ge=1e-9, le=10.0)
     dac_bits: int = setting(
-        0, "bits", "the DAC that drives the motors: each voltage the nearest of 2^bits levels across +-its limit "
-        "(steps of 2 u_max / 2^bits); 0 = ideal", ge=0, le=32,
+        0, "bits", "the DAC that drives the motors: each voltage the nearest of its 2^bits levels, -u_max to "
+        "u_max - step in steps of 2 u_max / 2^bits (a bipolar two's-complement DAC: 0 is a level); 0 = ideal",
+        ge=0, le=32,
     )  # fmt: skip
     motor_dead_zone: float = setting(
         0.0, "V", "the motors' dead zone: no torque for |u| below it, u - dead_zone sign(u) above; 0 = none",
@@ -502,6 +503,33 @@ class Scenario:
             _check_split_lags(p, "params")
         self._check_controller_model()  # after the plant's own rules: what the plant cannot be is said first
         self._check_estimators()
+        self._check_motors_and_stops()
+
+    def _check_motors_and_stops(self) -> None:
+        """A dead zone a motor's whole range lies in (it would never turn), and a start outside the beam's
+        mechanical stops (MuJoCo would kick it back, the analytic plant would start past a stop)."""
+        pc = self.plant
+        if pc.kind == "second-order":
+            return
+        if pc.motor_dead_zone:
+            from .trms import MODELS
+
+            limits = MODELS[pc.model].voltage_limits(self.params)
+            for motor, limit in zip(("tail", "main"), limits):
+                if not pc.motor_dead_zone < limit:
+                    raise InputError(
+                        "plant.motor_dead_zone",
+                        f"= {pc.motor_dead_zone:g} V is not below the {motor} motor's limit {limit:g} V (tail "
+                        f"{limits[0]:g} V, main {limits[1]:g} V): that motor would never turn; allowed: < "
+                        f"{min(limits):g} V",
+                    )
+        low, high = self.params.pitch_range
+        if not low <= self.initial.pitch <= high:
+            raise InputError(
+                "initial.pitch",
+                f"= {self.initial.pitch:g} rad is outside params.pitch_range = [{low:g}, {high:g}] (the beam's "
+                "mechanical stops): start it within them",
+            )
 
     @property
     def conditioned(self) -> bool:

@@ -1,5 +1,5 @@
-"""The reproducers of the hostile probe on tune, sweep and their files (E01-E05, E15-E23, E26 of the
-issue "Every path honest and every input safe"): each failed before its fix. ``TC`` is the probe's small
+"""The reproducers of the hostile probe (E01-E28 of the issue "Every path honest and every input safe";
+E10 is in test_reference.py, E24-E25 in test_envs.py): each failed before its fix. ``TC`` is the probe's small
 campaign: base trms-rotor on the analytic plant, 4 cases, seed 7, 2 s runs; ``F`` tunes the yaw's lambda
 with a budget of 40 runs (two generations of five candidates)."""
 
@@ -291,3 +291,53 @@ def test_e23_editing_only_worst_resumes_the_campaign(in_tmp):
     assert code == 0, err
     assert "worst = 0" in (in_tmp / "o" / "campaign.toml").read_text()
     assert pq.read_table(in_tmp / "o" / "cases.parquet").equals(table) and not (in_tmp / "o" / "worst.rrd").exists()
+
+
+# ---- E06-E09: scenarios that said one thing and ran another ----
+def test_e06_a_shown_scenario_edited_in_params_moves_plant_and_belief_together(in_tmp):
+    from smpid_mujoco.scenarios import load
+
+    code, out, _ = run_cli("scenarios", "--show", "trms-rotor")
+    assert code == 0 and "\n# I1 = 0.068" in out  # the belief's I1 is what loading resolves: a comment
+    (in_tmp / "shown.toml").write_text(out.replace("\nI1 = 0.068 ", "\nI1 = 0.1 ", 1))
+    s = load("shown.toml")
+    assert s.params.I1 == s.controller.model.params.I1 == 0.1
+    apart = load("lab-rotor", [{"plant": {"model": "rotondo2013"}}])  # a belief held apart is printed
+    from smpid_mujoco.scenarios import shown_toml
+
+    (in_tmp / "apart.toml").write_text(shown_toml(apart))
+    assert load("apart.toml") == apart and load("apart.toml").controller.model.name == "standard"
+
+
+def test_e07_a_dead_zone_a_motor_never_leaves_is_refused(in_tmp):
+    code, _, err = run_cli("simulate", "--plant", "analytic", "--actuation", "rotor", "--set",
+                           "plant.motor_dead_zone=2.5", "--duration", "0.1")  # fmt: skip
+    assert code == 2
+    one_line_error(err, "plant.motor_dead_zone: = 2.5 V is not below the tail motor's limit 2.5 V (tail 2.5 V, main "
+                        "2.5 V)")  # fmt: skip
+    code, _, err = run_cli("simulate", "--plant", "analytic", "--actuation", "rotor", "--set",
+                           "plant.motor_dead_zone=2.4", "--duration", "0.1")  # fmt: skip
+    assert code in (0, 3), err
+
+
+def test_e08_a_start_outside_the_pitch_stops_is_refused(in_tmp):
+    code, _, err = run_cli("simulate", "--set", "params.pitch_range=[-0.2, 0.2]", "--duration", "0.1")
+    assert code == 2
+    one_line_error(err, "initial.pitch: = 0.5 rad is outside params.pitch_range = [-0.2, 0.2]")
+
+
+@pytest.mark.parametrize("bits", [1, 2, 3, 8])
+def test_e09_a_dac_of_n_bits_has_two_to_the_n_levels(bits):
+    """Commands swept across twice the limit give exactly 2^bits voltages, -L to L - 2L/2^bits in equal
+    steps (a bipolar two's-complement DAC): 1 bit is {-L, 0}."""
+    import numpy as np
+
+    from smpid_mujoco.control.conditions import MotorInputs
+
+    m = MotorInputs(bits, 0.0, 2.5, 2.0)
+    levels = sorted({m(u, u)[0] for u in np.linspace(-5.0, 5.0, 20001)})
+    step = 5.0 / 2**bits
+    assert len(levels) == 2**bits
+    np.testing.assert_allclose(levels, -2.5 + step * np.arange(2**bits), rtol=0, atol=1e-12)
+    if bits == 1:
+        assert levels == [-2.5, 0.0]

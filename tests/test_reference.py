@@ -50,3 +50,50 @@ def test_a_rate_and_acceleration_limited_square_wave_is_the_time_optimal_trapezo
     assert np.all(r[down][int(arrived / h) :] == -0.2)
     # the derivative it reports is the motion it makes
     np.testing.assert_allclose(np.diff(r), v[:-1] * h, rtol=0, atol=1e-15)
+
+
+def test_an_acceleration_limited_move_lands_without_passing_in_the_bang_bang_time():
+    """E10: reference.yaw.max_accel = 1e4 alone (no rate limit), 0 -> 0.4 rad: the reference never passes
+    0.4 (it did by 1.2 mrad: the braking bound v^2/(2a) + v h/2 is the discrete braking distance only at
+    multiples of a h), and it arrives in the fewest samples any move within the limit can (12: the
+    triangle of speeds a h, ..., 6 a h, 6 a h, ..., a h covers 0.42 rad; 11 cover 0.36), within a sample of
+    the continuous bang-bang time 2 sqrt(D/a) = 12.65 ms. Then random moves (acceleration 0.01-1e4,
+    with and without a rate limit, three sample times): none passes its target, each arrives, and the
+    acceleration stays within its limit to rounding."""
+    import math
+
+    import numpy as np
+
+    from smpid_mujoco.kernels.reference import limited
+
+    def move(max_rate, max_accel, h, start, target, n):
+        r = r_last = start
+        out = []
+        for _ in range(n):
+            x, v, a, r, r_last = limited(max_rate, max_accel, h, target, r, r_last)
+            out.append((x, v, a))
+        return np.array(out).T
+
+    def fewest_samples(a, h, distance):  # the triangle of speeds a h, 2 a h, ..., then down: what N covers
+        for n in range(1, 10**6):
+            m = (n + 1) // 2
+            if a * h * h * (m * m if n % 2 else m * (m + 1)) >= distance:
+                return n
+
+    x, _, _ = move(0.0, 1e4, 1e-3, 0.0, 0.4, 40)
+    assert x.max() <= 0.4
+    arrival = int(np.argmax(x == 0.4))
+    assert arrival == fewest_samples(1e4, 1e-3, 0.4) == 12 and np.all(x[arrival:] == 0.4)
+    assert arrival <= 2 * math.sqrt(0.4 / 1e4) / 1e-3 < arrival + 1  # the continuous bang-bang time, 12.65 ms
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        a, h = 10 ** rng.uniform(-2, 4), float(rng.choice([1e-4, 1e-3, 2e-3]))
+        v_max = float(rng.choice([0.0, 10 ** rng.uniform(-1, 1)]))
+        start, target = rng.uniform(-3, 3, 2)
+        t_move = 2 * math.sqrt(abs(target - start) / a) + (abs(target - start) / v_max if v_max else 0.0)
+        x, v, acc = move(v_max, a, h, start, target, int(1.2 * t_move / h) + 10)
+        assert np.all((x - target) * np.sign(target - start) <= 0.0)  # never past the target
+        assert x[-1] == target
+        assert np.max(np.abs(acc)) <= a + 1e-9 * max(1.0, a) + 2e-15 * 8 / h**2
+        if v_max:
+            assert np.max(np.abs(v)) <= v_max + 1e-12

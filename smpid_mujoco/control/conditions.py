@@ -282,9 +282,9 @@ class Sensors:
 
 class MotorInputs:
     """The stage between the controller's voltages and the motors (``plant.dac_bits``,
-    ``plant.motor_dead_zone``): each voltage through the DAC (the nearest of 2^bits levels across +-the
-    motor's limit) and the motor's dead zone (kernels.conditions.motor_input). Hardware: it acts on given
-    inputs too."""
+    ``plant.motor_dead_zone``): each voltage through the DAC (the nearest of its 2^bits levels, -limit to
+    limit - step in steps of 2 limit / 2^bits) and the motor's dead zone (kernels.conditions.motor_input).
+    Hardware: it acts on given inputs too."""
 
     def __init__(self, bits: int, dead_zone: float, tail_limit: float, main_limit: float):
         steps = (2.0 * tail_limit / 2**bits, 2.0 * main_limit / 2**bits) if bits else (0.0, 0.0)

@@ -103,12 +103,13 @@ def disturbance_estimate(S, state):
 
 
 def motor_input(u, step, limit, dead_zone):
-    """The voltage a motor gets for the command u: the DAC's level nearest u (levels ``step`` apart; 0: no
-    DAC) within +-limit, then the motor's dead zone: 0 within it, u - dead_zone sign(u) beyond (the
+    """The voltage a motor gets for the command u: the DAC's level nearest u (levels ``step`` apart from
+    -limit to limit - step: the 2^bits codes of a bipolar two's-complement DAC, step = 2 limit / 2^bits; 0:
+    no DAC), then the motor's dead zone: 0 within it, u - dead_zone sign(u) beyond (the
     symmetric dead zone of G. Tao, P. V. Kokotovic, "Adaptive Control of Systems with Actuator and Sensor
     Nonlinearities", Wiley 1996, ch. 3, of unit slope)."""
     if step > 0.0:
-        u = max(-limit, min(limit, step * round(u / step)))
+        u = max(-limit, min(limit - step, step * round(u / step)))
     if dead_zone > 0.0:
         if abs(u) <= dead_zone:
             return 0.0

@@ -44,10 +44,28 @@ def prefiltered(w, a, b, c, r, x1, x2, x3):
     return out0, out1, out2, r + a * d1, r + a * d2 + b * d1, r + a * d3 + b * d2 + c * d1
 
 
+def braking_speed(a, h, distance):
+    """The fastest speed s over the coming sample from which the reference can still stop within
+    ``distance`` (>= 0) slowing by at most a h a sample: the speeds s, s - a h, ..., s - n a h (the last in
+    (0, a h]), then 0, cover D(s) = h (n + 1) s - a h^2 n (n + 1) / 2, and s is the root of D(s) = distance.
+    With the knots D(k a h) = a h^2 k (k + 1) / 2, n is the largest whole number with a h^2 n (n + 1) / 2 <
+    distance, and s = (distance + a h^2 n (n + 1) / 2) / (h (n + 1)). D is the discrete braking distance
+    exactly (the parabola s^2 / (2 a) + s h / 2 through its knots lies below it between them: a speed from
+    that bound cannot stop in time and passes the target)."""
+    if distance <= 0.0:
+        return 0.0
+    step = a * h * h
+    n = math.ceil(0.5 * (math.sqrt(1.0 + 8.0 * distance / step) - 1.0)) - 1
+    n = max(n, 0)
+    while n > 0 and 0.5 * step * n * (n + 1) >= distance:  # (a root a rounding above a whole number)
+        n -= 1
+    return (distance + 0.5 * step * n * (n + 1)) / (h * (n + 1))
+
+
 def limited(max_rate, max_accel, h, target, r, r_last):
     """The reference moved toward ``target`` with its rate within +-max_rate and its acceleration within
     +-max_accel (0: no limit), time-optimally: the fastest speed from which it can still stop at the target
-    slowing by max_accel h a sample (v^2/(2 a) + v h/2 <= |e|), never passing it within a sample, reached
+    slowing by max_accel h a sample (:func:`braking_speed`), never passing it within a sample, reached
     within one sample's change of speed.
     The state is this sample's value r and the last one: (xd1, xd1', xd1'', r next, r) — xd1' the speed
     over the coming sample, xd1'' its change from the last, over h (control/reference.py's docstring)."""
@@ -56,12 +74,15 @@ def limited(max_rate, max_accel, h, target, r, r_last):
     speed = abs(e) / h
     if max_rate > 0.0:
         speed = min(speed, max_rate)
-    if max_accel > 0.0:  # slowing by max_accel h a sample covers v^2 / (2 a) + v h / 2: it must not pass e
-        a = max_accel
-        speed = min(speed, math.sqrt(0.25 * a * a * h * h + 2.0 * a * abs(e)) - 0.5 * a * h)
+    if max_accel > 0.0:  # slowing by max_accel h a sample from this speed must stop at the target
+        speed = min(speed, braking_speed(max_accel, h, abs(e)))
     v_next = speed if e > 0.0 else -speed
     if max_accel > 0.0:
-        v_next = min(max(v_next, v - max_accel * h), v + max_accel * h)
+        # the speed v is (r - r_last) / h of rounded values: within ``slack`` of the one planned. A braking
+        # plan a rounding short of v - a h takes it (the acceleration a rounding above max_accel) rather
+        # than be forced past the target, an excess each later sample would carry and grow
+        slack = 8.0 * 2.220446049250313e-16 * (abs(r) + abs(target) + h * abs(v)) / h
+        v_next = min(max(v_next, v - max_accel * h - slack), v + max_accel * h + slack)
     return r, v_next, (v_next - v) / h, r + h * v_next, r
 
 
