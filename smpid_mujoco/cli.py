@@ -320,6 +320,16 @@ def _read_by(spec: str, scenario=None) -> list[tuple[str, str | None]]:
     return files
 
 
+def _same_file(path: str):
+    """A file's identity (device, inode), or its resolved path where it cannot be read: two spellings of
+    one file are equal."""
+    try:
+        st = os.stat(path)
+        return (st.st_dev, st.st_ino)
+    except OSError:
+        return os.path.realpath(path)
+
+
 def _scenario_file(spec: str) -> str | None:
     return spec if Path(spec).is_file() else None
 
@@ -572,7 +582,7 @@ def cmd_tune(args) -> int:
 
 def cmd_fit(args) -> int:
     from .fit import fit
-    from .fit.report import figure, fitted_scenario_toml, markdown
+    from .fit.report import figure, fitted_scenario_toml, is_fit_figure, markdown
     from .fit.solve import correlated_pairs
 
     if len(args.inputs) != len(args.measured):
@@ -583,11 +593,23 @@ def cmd_fit(args) -> int:
     files = [("--inputs", u) for u in args.inputs] + [("--measured", y) for y in args.measured]
     if args.validate:
         files += [("--validate", v) for v in args.validate]
+        fitted = {(_same_file(u), _same_file(y)) for u, y in pairs}
+        if (_same_file(args.validate[0]), _same_file(args.validate[1])) in fitted:
+            raise InputError(
+                "--validate", f"{args.validate[0]} {args.validate[1]} is one of the fitted experiments: a validation "
+                "is data the fit did not see",
+            )  # fmt: skip
     files += [("--bounds", args.bounds), *_read_by(args.scenario, load(args.scenario))]
     names = [("out", "--out"), ("report", "--report")]
     outs = _outputs(args, tuple(names), files)
     if "report" in outs:
-        outs["figure"] = Output(str(Path(args.report).with_suffix(".png")), "--report (its figure)")
+        png = str(Path(args.report).with_suffix(".png"))
+        if os.path.isfile(png) and not is_fit_figure(png):
+            raise InputError(
+                "--report", f"its figure {png} exists and is not one of fit's figures: it would be overwritten; "
+                "move it, or give the report another name",
+            )  # fmt: skip
+        outs["figure"] = Output(png, "--report (its figure)")
         check_distinct(list(outs.values()), files)
     from tqdm import tqdm
 

@@ -168,12 +168,15 @@ class Machine:
         """Per moving body, its xyzw rotation relative to its parent, one row per sample.
 
         A hinge through the body's origin turns it about the joint axis after the body's
-        own fixed orientation: q = q_body * q_axis(angle); the offset body_pos is fixed.
+        own fixed orientation: q = q_body * q_axis(angle); the offset body_pos is fixed. A hinge
+        ``angles`` does not give (an identified model's rotor joints, whose positions carry no meaning
+        the drawing shows) is drawn at 0.
         """
         m = self.model
         out = {}
+        rows = len(next(iter(angles.values())))
         for b, (joint, axis) in self.joint_of.items():
-            half = 0.5 * angles[joint]
+            half = 0.5 * angles[joint] if joint in angles else np.zeros(rows)
             q_joint = np.column_stack([np.outer(np.sin(half), axis), np.cos(half)])
             out[self.paths[b]] = _quat_mul(np.asarray(_xyzw(m.body_quat[b])), q_joint)
         return out

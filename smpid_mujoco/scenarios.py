@@ -74,7 +74,15 @@ def _laid_over_default(changes: dict, name: str | None, where: str = "") -> dict
         given = controller["model"]
         changes = {**changes, "controller": {k: v for k, v in controller.items() if k != "model"}}
     data = merge(_default_data(), changes, Scenario, where)
-    data["controller"] = {**data["controller"], "model": controller_model(data, given, where)}
+    belief = controller_model(data, given, where)
+    if given and data["plant"]["kind"] == "second-order" and belief != controller_model(data, None, where):
+        raise InputError(
+            f"{where}.controller.model" if where else "controller.model",
+            "the second-order plant takes the controller's accelerations with unit inertias: the controller "
+            "believes no TRMS model there, so this table would change nothing; leave it out (or set plant.kind = "
+            "analytic, mujoco or rigid)",
+        )
+    data["controller"] = {**data["controller"], "model": belief}
     if name is not None and "name" not in changes:
         data["name"] = name
     return data

@@ -341,3 +341,95 @@ def test_e09_a_dac_of_n_bits_has_two_to_the_n_levels(bits):
     np.testing.assert_allclose(levels, -2.5 + step * np.arange(2**bits), rtol=0, atol=1e-12)
     if bits == 1:
         assert levels == [-2.5, 0.0]
+
+
+# ---- E11-E14: crashes ----
+def test_e11_an_identified_model_s_mujoco_run_records(in_tmp):
+    """The identified models' MuJoCo forms have rotor joints the drawing has no angle for (drawn at 0)."""
+    code, _, err = run_cli("simulate", "--scenario", "trms-rotor-models", "--plant", "mujoco", "--duration", "0.2",
+                           "--rrd", "x.rrd")  # fmt: skip
+    assert code == 0, err
+    r = subprocess.run([os.path.join(os.path.dirname(sys.executable), "rerun"), "rrd", "verify", "x.rrd"],
+                       capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+
+
+def test_e12_a_belief_whose_tail_has_no_lever_diverges_in_one_line(in_tmp):
+    """Im1 = 3.4e-9 (allowed) makes the belief's rotor estimate blow up, the yaw acceleration swallowing the
+    tail's share: the tail asked for nothing there, the run diverges and says when (exit 3), no traceback."""
+    code, _, err = run_cli("simulate", "--plant", "analytic", "--model", "tastemirov2017", "--actuation", "rotor",
+                           "--set", "controller.cross_reaction_feedforward=true", "--set",
+                           "controller.model.params.Im1=3.4e-9", "--duration", "0.5")  # fmt: skip
+    assert code == 3
+    one_line_error(err, "run diverged at t = ")
+
+
+def test_e13_a_measured_log_that_never_changes_is_refused_up_front(in_tmp):
+    import numpy as np
+
+    t = np.arange(0.0, 2.0001, 0.01)
+    u = np.column_stack([t, np.full_like(t, 1.0), np.full_like(t, -1.0)])
+    np.savetxt("u.csv", u, delimiter=",", header="t,u_main,u_tail", comments="")
+    np.savetxt("y.csv", np.column_stack([t, np.sin(t), np.full_like(t, -0.3)]), delimiter=",",
+               header="t,yaw,pitch", comments="")  # fmt: skip
+    code, _, err = run_cli("fit", "--inputs", "u.csv", "--measured", "y.csv", "--params", "I1,I2", "--out", "f.toml",
+                           "--quiet")  # fmt: skip
+    assert code == 2
+    one_line_error(err, "--measured: y.csv: pitch is the same value in every sample")
+    assert not os.path.exists("f.toml")
+
+
+def test_e14_a_truncated_numba_cache_entry_is_compiled_again_and_rewritten(tmp_path):
+    pytest.importorskip("numba")
+    probe = ("from smpid_mujoco.kernels import jit, bounds\nf = jit(bounds.within)\n"
+             "print(f(1.0, 1.0, 0.1, 0.2, 0.3, 0.4), sum(f.stats.cache_hits.values()))")  # fmt: skip
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def run() -> str:
+        r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=300)
+        assert r.returncode == 0, r.stderr
+        return r.stdout.split()
+
+    assert run() == ["True", "0"]  # compiled, cached
+    entries = list((tmp_path / "cache").rglob("*.nbc"))
+    assert entries
+    for e in entries:
+        e.write_bytes(e.read_bytes()[:100])  # a write cut short
+    assert run() == ["True", "0"]  # the entry did not load: compiled again
+    assert all(e.stat().st_size > 100 for e in entries)  # and rewritten
+    assert run() == ["True", "1"]  # now a cache hit
+
+
+# ---- E27, E28: settings accepted and ignored, files taken that are not the command's ----
+@pytest.mark.parametrize("setting", ["controller.model.params.I1=0.1", "controller.model.name=rotondo2013"])
+def test_e27_a_belief_on_the_second_order_plant_is_refused(in_tmp, setting):
+    code, _, err = run_cli("simulate", "--plant", "second-order", "--set", setting, "--duration", "0.1")
+    assert code == 2
+    one_line_error(err, "controller.model: the second-order plant takes the controller's accelerations")
+
+
+def test_e27_compile_model_refuses_options_an_identified_model_ignores():
+    from smpid_mujoco.trms import MODELS
+
+    with pytest.raises(InputError, match="compile_model: the rotondo2013 model's MuJoCo form takes timestep only"):
+        sm.compile_model(MODELS["rotondo2013"].params_class(), friction="none")
+
+
+def test_e28_fit_keeps_an_unrelated_figure_and_refuses_to_validate_on_its_own_data(in_tmp):
+    from PIL import Image
+
+    Image.new("RGB", (4, 4)).save("u.png")
+    before = (in_tmp / "u.png").read_bytes()
+    code, _, err = run_cli("excite", "--out", "x.csv", "--duration", "4", "--hold", "0.2")
+    assert code == 0, err
+    code, _, err = run_cli("simulate", "--scenario", "paper-rotor", "--plant", "analytic", "--inputs", "x.csv",
+                           "--csv", "y.csv")  # fmt: skip
+    assert code in (0, 3), err
+    args = ("fit", "--inputs", "x.csv", "--measured", "y.csv", "--params", "I1", "--out", "f.toml", "--quiet")
+    code, _, err = run_cli(*args, "--report", "u.md")
+    assert code == 2
+    one_line_error(err, "--report: its figure u.png exists and is not one of fit's figures")
+    assert (in_tmp / "u.png").read_bytes() == before
+    code, _, err = run_cli(*args, "--validate", "x.csv", "./y.csv")
+    assert code == 2
+    one_line_error(err, "--validate: x.csv ./y.csv is one of the fitted experiments")

@@ -237,14 +237,14 @@ def test_the_pitch_stop_is_an_inelastic_impact():
 
 
 def test_the_motor_stage_is_a_dac_then_a_dead_zone():
-    """kernels.conditions.motor_input: the nearest DAC level (half-way ties to even), clipped to the limit,
-    then the unit-slope dead zone; compiled, the same."""
+    """kernels.conditions.motor_input: the nearest DAC level (half-way ties to even) of a bipolar
+    two's-complement DAC (levels -limit to limit - step), then the unit-slope dead zone; compiled, the same."""
     from smpid_mujoco.kernels import conditions as k
 
     q = 2.0 * 2.5 / 2**4  # four bits over +-2.5 V: 0.3125 V a level
     assert k.motor_input(0.2, q, 2.5, 0.0) == q and k.motor_input(0.1, q, 2.5, 0.0) == 0.0
     assert k.motor_input(0.5 * q, q, 2.5, 0.0) == 0.0 and k.motor_input(1.5 * q, q, 2.5, 0.0) == 2 * q  # to even
-    assert k.motor_input(3.0, q, 2.5, 0.0) == 2.5 and k.motor_input(-9.0, q, 2.5, 0.0) == -2.5
+    assert k.motor_input(3.0, q, 2.5, 0.0) == 2.5 - q and k.motor_input(-9.0, q, 2.5, 0.0) == -2.5
     assert k.motor_input(0.3, 0.0, 2.5, 0.4) == 0.0 and k.motor_input(-1.0, 0.0, 2.5, 0.4) == pytest.approx(-0.6)
     assert k.motor_input(0.7, 0.0, 2.5, 0.0) == 0.7  # neither: the command itself
     compiled = jit(k.motor_input)

@@ -168,9 +168,10 @@ class Campaign:
         cache = self.__dict__.setdefault("_beliefs", {})
         if point not in cache:
             layers = [nested(self.fixed), nested(self.grid_points[point])]
-            cache[point] = {
-                "controller": {"model": scenario_data(self.base, layers, option="grid")["controller"]["model"]}
-            }
+            data = scenario_data(self.base, layers, option="grid")
+            # the second-order plant's controller believes no TRMS model: nothing to fix (scenarios refuses one)
+            second_order = data["plant"]["kind"] == "second-order"
+            cache[point] = {} if second_order else {"controller": {"model": data["controller"]["model"]}}
         return cache[point]
 
     def _point(self, point: int) -> tuple[dict, dict | None]:

@@ -62,6 +62,12 @@ def read_experiment(inputs_path: str, measured_path: str, option: str = "--measu
     if len(t) < 3:
         raise InputError(option, f"{measured_path} has {len(t)} samples; a fit needs at least 3")
     exp = Experiment(inputs, t, np.array(c["yaw"]), np.array(c["pitch"]), measured_path)
+    for axis in ("yaw", "pitch"):  # (its noise, from its third differences, would be 0: nothing to weigh by)
+        if np.ptp(getattr(exp, axis)) == 0.0:
+            raise InputError(
+                option, f"{measured_path}: {axis} is the same value in every sample: an encoder unplugged or a log "
+                "of nothing; a fit needs both angles measured as the beam moves",
+            )  # fmt: skip
     _check_clocks(exp, inputs_path, measured_path, option)
     return exp
 

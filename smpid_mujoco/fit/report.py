@@ -151,6 +151,20 @@ def figure(problem: Problem, fit: Fit, experiments: list[Experiment]) -> bytes:
         row[0].legend(fontsize=8)
     fig.tight_layout()
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=100)
+    fig.savefig(buffer, format="png", dpi=100, metadata={"Software": FIGURE_MARK})
     plt.close(fig)
     return buffer.getvalue()
+
+
+FIGURE_MARK = "smpid-mujoco fit"  # the PNG's Software text: a figure fit may replace (cli.cmd_fit)
+
+
+def is_fit_figure(path: str) -> bool:
+    """Whether the PNG at ``path`` is a figure of ``fit`` (its Software text chunk says so): the only kind
+    of file beside a report that ``fit --report`` replaces."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError:
+        return False
+    return head.startswith(b"\x89PNG") and b"Software\x00" + FIGURE_MARK.encode() in head

@@ -78,8 +78,28 @@ def jit(f, inline: bool = False):
                 names[name] = _compiled_module(callee)
         clone = types.FunctionType(f.__code__, names, f.__name__, f.__defaults__, f.__closure__)
         clone.__module__, clone.__qualname__, clone.__doc__ = f.__module__, f.__qualname__, f.__doc__
-        _COMPILED[f] = njit(cache=True, inline="always" if inline else "never")(clone)
+        _COMPILED[f] = _recompiling(njit(cache=True, inline="always" if inline else "never")(clone))
     return _COMPILED[f]
+
+
+def _recompiling(dispatcher):
+    """``dispatcher`` with an on-disk cache entry that does not load (a file truncated by a full disk or a
+    killed write: numba's unpickling raises, in every process, until the file goes) treated as no entry:
+    its function's index is flushed, the function compiled again and its entry rewritten by numba."""
+    cache = getattr(dispatcher, "_cache", None)  # numba's FunctionCache (NullCache where caching is off)
+    load = getattr(cache, "load_overload", None)
+    if load is None or not hasattr(cache, "flush"):
+        return dispatcher
+
+    def load_or_none(sig, target_context):
+        try:
+            return load(sig, target_context)
+        except Exception:  # noqa: BLE001 - whatever a broken file raises (UnpicklingError, EOFError, ...)
+            cache.flush()
+            return None
+
+    cache.load_overload = load_or_none
+    return dispatcher
 
 
 def _is_kernel(value) -> bool:

@@ -163,6 +163,8 @@ def tail_for(code, K, x, inertia_yaw, m_yaw, u_main, pitch):
     w_probe = rest_state(code, K, rest(code, K) + pitch, u_tail, u_main_probe)
     w_tail = w_probe[index(code)[4]]
     lever = inertia_yaw * (_yaw_acceleration(code, K, x, u_main, w_tail) - rest_acceleration) / probe
+    if lever == 0.0:  # the tail has no lever on yaw here (the beam upright: cos psi = 0): no thrust can help
+        return 0.0
     return (m_yaw - inertia_yaw * rest_acceleration) / lever
 
 

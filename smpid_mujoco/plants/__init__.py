@@ -74,6 +74,10 @@ def compile_model(params=None, **kwargs):
 
         for name, form in MUJOCO_FORMS.items():
             if isinstance(params, MODELS[name].params_class):
+                ignored = sorted(set(kwargs) - {"timestep"})
+                if ignored:  # build_spec's options are the standard model's
+                    raise InputError("compile_model", f"the {name} model's MuJoCo form takes timestep only; got "
+                                     f"{', '.join(ignored)}")  # fmt: skip
                 return form(params, kwargs.get("timestep", 1e-3)).model
         raise InputError(
             "params",
