@@ -116,11 +116,39 @@ def peak_rss(runs: int, duration: float, engine: str = "batch") -> float:
         return int(out.stdout.split()[-1]) / 1024
 
 
+def task_lanes(runs: int, duration: float, repeats: int = 3, kind: str = "analytic") -> None:
+    """The batch engine's throughput with tasks of at most engines.TASK_LANES lanes (the progress bar moves per
+    task) against whole shards of 256, side by side, medians of ``repeats``."""
+    from smpid_mujoco.campaign import engines
+
+    c = campaign(kind, runs, duration, 256)
+    times: dict[int, list[float]] = {}
+    shipped = engines.TASK_LANES
+    for _ in range(repeats):
+        for lanes in (256, 64, shipped):
+            engines.TASK_LANES = lanes
+            with tempfile.TemporaryDirectory() as d:
+                t0 = time.perf_counter()
+                sweep(c, d, engine_name="batch", quiet=True, report=False)
+                times.setdefault(lanes, []).append(time.perf_counter() - t0)
+    engines.TASK_LANES = shipped
+    whole = statistics.median(times[256])
+    for lanes, ts in times.items():
+        took = statistics.median(ts)
+        print(f"{kind:8s} batch engine, tasks of <= {lanes:3d} lanes: {took:6.2f} s for {runs} runs of {duration:g} s "
+              f"= {whole / took:.2f} x the speed of whole shards")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=256)
     ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--task-lanes", action="store_true", help="only the batch engine's task size against shards")
     args = ap.parse_args()
+    if args.task_lanes:
+        for kind in ("analytic", "mujoco"):
+            task_lanes(args.runs, args.duration, kind=kind)
+        return
     cores = os.cpu_count() or 1
     steps_10k = 10_000 * round(10.0 / 0.001)
     print(f"{args.runs} runs of {args.duration:g} s at 1 ms per engine; {cores} cores")

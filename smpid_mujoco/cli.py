@@ -664,21 +664,27 @@ def cmd_fit(args) -> int:
 
 
 def cmd_excite(args) -> int:
-    from .fit.excite import design, to_csv
+    from tqdm import tqdm
+
+    from .fit.excite import TRIALS, design, to_csv
 
     # an excitation is motor voltages: the model is run in rotor actuation whatever the base scenario's is
     scenario = load(args.scenario, [{"plant": {"model": args.model, "kind": "analytic", "actuation": "rotor"}}])
     outs = _outputs(args, (("out", "--out"),), _read_by(args.scenario, scenario))
-    seq = design(
-        scenario,
-        args.duration,
-        kind=args.kind,
-        hold=args.hold,
-        amplitude=args.amplitude,
-        seed=args.seed,
-        pitch_range=args.pitch_range,
-        yaw_range=args.yaw_range,
-    )
+    # a bar on a terminal only (disable=None): simulated seconds of at most TRIALS trial runs
+    with tqdm(total=TRIALS * args.duration, unit="s", desc="excite (simulated, at most)", file=sys.stderr,
+              disable=None, dynamic_ncols=True) as bar:  # fmt: skip
+        seq = design(
+            scenario,
+            args.duration,
+            kind=args.kind,
+            hold=args.hold,
+            amplitude=args.amplitude,
+            seed=args.seed,
+            pitch_range=args.pitch_range,
+            yaw_range=args.yaw_range,
+            progress=bar.update,
+        )
     outs["out"].write_text(to_csv(seq))
     print(
         f"{args.out}: {len(seq.t)} rows over {args.duration:g} s, "

@@ -433,3 +433,25 @@ def test_e28_fit_keeps_an_unrelated_figure_and_refuses_to_validate_on_its_own_da
     code, _, err = run_cli(*args, "--validate", "x.csv", "./y.csv")
     assert code == 2
     one_line_error(err, "--validate: x.csv ./y.csv is one of the fitted experiments")
+
+
+# ---- long commands: progress per run (a task of lanes), not per shard ----
+def test_the_batch_engine_s_bar_moves_per_task_of_lanes_not_per_shard(in_tmp):
+    from smpid_mujoco.campaign import engines
+    from smpid_mujoco.campaign.spec import load_campaign
+
+    c = load_campaign(campaign("c.toml"))
+    c = type(c)(**{**c.__getstate__(), "cases": 40, "shard_size": 40})
+    steps: list[int] = []
+    shards = list(engines.batch(c, [0], steps.append, workers=1))
+    assert [j for j, _ in shards] == [0] and len(shards[0][1]) == 40
+    assert sum(steps) == 40 and max(steps) <= engines.TASK_LANES < 40  # the bar moved before the shard was done
+
+
+def test_excite_reports_each_trial_run():
+    from smpid_mujoco.fit.excite import TRIALS, design
+    from smpid_mujoco.scenarios import load
+
+    seconds: list[float] = []
+    design(load("paper-rotor", [{"plant": {"kind": "analytic"}}]), 4.0, hold=0.2, progress=seconds.append)
+    assert 1 <= len(seconds) <= TRIALS and set(seconds) == {4.0}

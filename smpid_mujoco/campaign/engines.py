@@ -1,8 +1,8 @@
 """Where a campaign's runs execute; each engine yields finished shards, in any order, as (index, rows).
 
 - ``serial``: this process, one run after another (tests, debugging).
-- ``batch``: a pool of worker processes, tasks of a shard or of an equal share of the runs per worker,
-  whichever is smaller, whose
+- ``batch``: a pool of worker processes, tasks of a shard, of an equal share of the runs per worker or of
+  TASK_LANES runs, whichever is smallest (the progress bar moves per task), whose
   runs go through smpid_mujoco.engines.batch in lockstep where they can (smpid_mujoco/engines/batch.py: batchable,
   mujoco_batchable), the rest one by one.
   Its lanes equal the serial runs bit for bit (compiled or not, they run the serial code's own
@@ -213,8 +213,15 @@ def batch(campaign: Campaign, shards: list[int], progress: Callable[[int], None]
     per worker (whole shards alone would leave a core idle beside one large shard and a small one)."""
     cores = workers or os.cpu_count() or 1
     todo = sum(len(_bounds(campaign, j)) for j in shards)
-    size = max(1, min(campaign.shard_size, -(-todo // cores)))
+    size = max(1, min(campaign.shard_size, -(-todo // cores), TASK_LANES))
     return _in_tasks(campaign, shards, progress, workers, size, batch=True)
+
+
+# lanes per task of the batch engine at most: the progress bar moves every TASK_LANES runs (lanes in lockstep
+# finish together; a shard of 256 was 0 % for minutes) at no cost in throughput (measured side by side,
+# `scripts/campaign_benchmark.py --task-lanes --runs 512 --duration 2`: 1.12 x whole shards analytic, 1.07 x
+# MuJoCo, medians of 3 on this shared 2-core machine)
+TASK_LANES = 16
 
 
 def default_engine(campaign: Campaign) -> str:

@@ -24,6 +24,9 @@ from ..inputs import InputSequence
 from ..schema import Scenario
 
 KINDS = ("prbs", "multisine")
+SCALES = (1.0, 0.8, 0.6, 0.4, 0.3, 0.2, 0.1)  # the amplitudes tried, largest first
+BISECTIONS = 12  # trial runs at most per amplitude to find the tail level that keeps yaw near its start
+TRIALS = len(SCALES) * (BISECTIONS + 1)  # trial runs at most in all
 
 
 def _waveform(kind: str, n: int, dt: float, hold: float, rng: np.random.Generator) -> np.ndarray:
@@ -56,8 +59,10 @@ def design(
     pitch_range: float = 1.0,
     yaw_range: float = 2.0,
     sample: float = 0.01,
+    progress=None,
 ) -> InputSequence:
-    """An excitation of ``duration`` seconds for the scenario's model and plant (module docstring)."""
+    """An excitation of ``duration`` seconds for the scenario's model and plant (module docstring);
+    ``progress``: called with the seconds simulated after each trial run (a bar: at most TRIALS runs)."""
     if kind not in KINDS:
         raise InputError("--kind", f"must be one of {', '.join(KINDS)}; got {kind!r}")
     for option, v, lo, hi in (
@@ -96,13 +101,15 @@ def design(
 
     def excursion(seq: InputSequence) -> tuple[float, float, float]:
         tr = simulate(run, inputs=seq)
+        if progress is not None:
+            progress(duration)
         yaw, pitch = tr["yaw"] - tr["yaw"][0], tr["pitch"] - tr["pitch"][0]
         return float(np.max(np.abs(yaw))), float(np.max(np.abs(pitch))), float(yaw[-1])
 
-    for scale in (1.0, 0.8, 0.6, 0.4, 0.3, 0.2, 0.1):
+    for scale in SCALES:
         lo, hi = -u_max, u_max  # bisection on the tail level: the final yaw changes sign across it
         level = 0.0
-        for _ in range(12):
+        for _ in range(BISECTIONS):
             level = 0.5 * (lo + hi)
             _, _, final = excursion(inputs(scale, level))
             if abs(final) < 0.05 * yaw_range:
