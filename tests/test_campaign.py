@@ -677,3 +677,22 @@ def test_a_dir_swept_by_other_code_is_not_resumed(tmp_path):
     assert edited.returncode == 2
     one_line_error(edited.stderr, "holds the shards of another campaign")
     assert sorted(os.listdir(tmp_path / "out" / "shards")) == shards
+
+
+def test_runs_that_never_settle_are_never_in_the_percentiles(tmp_path):
+    """A 0.2 s run cannot settle trms-rotor's 0.4 rad yaw move (it needs seconds): its 2 % settling time
+    is none, counted as after the run's end — the point's p50 and p90 are 'never', not 0 s — while the
+    same draws run for 30 s settle at a finite time."""
+    from smpid_mujoco.campaign.report import summarise
+
+    c = from_dict({"name": "settle", "base": "trms-rotor", "cases": 3, "seed": 1, "worst": 0,
+                   "set": {"plant": {"kind": "analytic"}}, "grid": {"run": {"duration": [0.2, 30.0]}}})  # fmt: skip
+    result = sweep(c, tmp_path / "out", engine_name="serial", quiet=True, report=False)
+    short, long = summarise(c, result.table)
+    assert short["yaw.settling.p50"][0] == math.inf and short["yaw.settling.p90"][0] == math.inf
+    assert 0.2 < long["yaw.settling.p50"][0] < 30.0
+    result = sweep(c, tmp_path / "out", engine_name="serial", quiet=True)
+    assert (
+        "| run.duration = 0.2 | yaw | never (never–never) | never (never–never) |"
+        in (tmp_path / "out" / "summary.md").read_text()
+    )

@@ -57,15 +57,19 @@ def test_a_constant_action_episode_is_simulate_of_those_voltages(plant, model):
 
 
 @pytest.mark.parametrize(
-    "plant, conditions",
-    [("mujoco", {}), ("analytic", {}),
+    "plant, conditions, weights",
+    [("mujoco", {}, None), ("analytic", {}, None), ("analytic", {}, {"yaw": 2.0, "pitch": 0.5, "effort": 0.1}),
      ("analytic", {"sensors": {"encoder_counts_yaw": 4096, "encoder_counts_pitch": 4096, "noise_yaw": 0.001,
                                "noise_pitch": 0.001, "rate": "filtered", "delay": 1},
                    "disturbance": {"yaw": {"step_time": 0.1, "step_value": 0.002},
-                                   "pitch": {"noise_std": 0.001}}})],
+                                   "pitch": {"noise_std": 0.001}}}, None)],
 )  # fmt: skip
-def test_the_papers_law_as_a_policy_is_simulate(plant, conditions):
-    env = short(plant)
+def test_the_papers_law_as_a_policy_is_simulate(plant, conditions, weights):
+    """The episode is simulate's run, and its return is simulate's record's: the reward's weights (the
+    defaults and others, each error its own axis's weight) on the true errors after each step and the
+    commands as fractions of the limits."""
+    env = short(plant, reward_weights=weights)
+    w = {"yaw": 1.0, "pitch": 1.0, "effort": 0.01, **(weights or {})}
     env.scenario = override(env.scenario, conditions)
     pol = envs.policy("smpid", env)
     obs, _ = env.reset(seed=0)
@@ -89,7 +93,7 @@ def test_the_papers_law_as_a_policy_is_simulate(plant, conditions):
     e_pitch = longer["pitch_ref"][1 : m + 1] - longer["pitch"][1 : m + 1]
     cmd = ("u_tail_cmd", "u_main_cmd") if "sensors" in conditions else ("u_tail", "u_main")
     a2 = (longer[cmd[0]][:m] / tail_limit) ** 2 + (longer[cmd[1]][:m] / main_limit) ** 2
-    expected = -np.sum(e_yaw**2 + e_pitch**2 + 0.01 * a2)
+    expected = -np.sum(w["yaw"] * e_yaw**2 + w["pitch"] * e_pitch**2 + w["effort"] * a2)
     assert abs(total - expected) < 1e-6 * max(1.0, abs(expected)), (total, expected)
     n = len(tr)
     # the env observes what the controller sees; simulate records the true state and what it saw

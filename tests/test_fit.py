@@ -95,11 +95,21 @@ def test_a_fit_across_models_lowers_the_residual_and_says_the_model_is_inadequat
 
 
 def test_a_fit_stopped_by_its_iteration_limit_is_not_converged(excitation):
-    """One iteration from a start 40 % off: the solver stops on its limit far from the optimum."""
+    """One iteration from a start 40 % off: the solver stops on its limit far from the optimum. And one
+    iteration from 2 % off: stopped on its limit too, though with the residual already at the noise
+    (within FAR of it) — still not converged: converged needs both halves, the solver stopping on its own
+    tolerances and a stationary point or the noise (solve.py's docstring)."""
+    from smpid_mujoco.fit.solve import FAR
+
     exp, _ = measured(excitation, "analytic", factors={"I1": 1.4})
     result = fit([exp], params="I1", max_iterations=1, starts=1)
     assert not result.converged and not result.adequate
     assert any("not converged" in w for w in result.judged["warnings"])
+    exp, _ = measured(excitation, "analytic", factors={"I1": 1.02})
+    result = fit([exp], params="I1", max_iterations=1, starts=1)
+    judged = result.judged
+    assert all(judged["residual_rms"][a] <= FAR * judged["noise_rms"][a] for a in ("yaw", "pitch"))
+    assert not result.converged and "its iteration limit" in judged["warnings"][0]
 
 
 def test_the_intervals_are_mujoco_sysid_s():

@@ -146,3 +146,13 @@ def test_campaigns_pooled_are_judged_on_all_their_runs(campaign_file, tmp_path):
     code, _, err = run_cli("tune", str(campaign_file), "--fields", FIELDS, "--budget", str(budget), "--out",
                            str(tmp_path / "out"), "--seed", "3")  # fmt: skip
     assert code == 2 and "holds another tuning" in err
+
+
+def test_the_tuned_values_are_the_best_success_then_the_lowest_cost(tuned):
+    """The choice read off the log without the objective: the highest success rate, and among the
+    candidates that share it the lowest error integral (the tie-break the objective's cost term makes;
+    the tiny campaign's rates come in quarters, so ties are there to break)."""
+    best = max(e["success"] for e in tuned.evaluations)
+    tied = [e for e in tuned.evaluations if e["success"] == best]
+    assert len({e["cost"] for e in tied}) > 1  # a tie with different costs: the test can tell
+    assert tuned.tuned == min(tied, key=lambda e: e["cost"])["values"]
