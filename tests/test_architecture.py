@@ -1,8 +1,11 @@
 """The import rule of docs/architecture.md, as it holds now: the kernels import nothing of the project
-but themselves (so that numba can compile them and every layer can call them)."""
+but themselves (so that numba can compile them and every layer can call them); each formula has one
+home that every engine calls (a kernel broken in a copy of the package moves every engine's numbers)."""
 
 import ast
 from pathlib import Path
+
+import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "smpid_mujoco"
 
@@ -26,18 +29,95 @@ def test_the_kernels_import_nothing_of_the_project_but_themselves():
             assert name.startswith(".") and not name.startswith(".."), (f.name, name)  # kernels/ itself only
 
 
-def test_the_law_has_one_home():
-    """No module but kernels/law.py computes the sliding variable (its text, as the law writes it)."""
-    hits = [p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py")
-            if "s = e2 + 2.0 * lam * e1" in p.read_text()]  # fmt: skip
-    assert hits == ["kernels/law.py"], hits
+# Every engine's numbers, printed by a probe run against a copy of the package (the kernels uncompiled:
+# the lanes' "python" kernels are the compiled ones' own functions, tests/test_kernels.py)
+ENGINES_PROBE = """
+import json, numpy as np
+import smpid_mujoco.envs as envs
+from smpid_mujoco.config import override
+from smpid_mujoco.engines.batch import run_batch, run_mujoco_batch
+from smpid_mujoco.engines.loop import simulate
+from smpid_mujoco.envs.lanes import TRMSVectorEnv
+from smpid_mujoco.scenarios import load
+
+def total(tr):
+    return float(np.sum(np.abs(tr["yaw"])) + np.sum(np.abs(tr["pitch"])))
+
+out = {}
+for plant in ("analytic", "mujoco"):
+    s = load("trms-rotor", [{"plant": {"kind": plant}, "run": {"duration": 1.0}}])  # (the main motor saturated
+    # over the first 0.3 s: the gravity feed-forward then changes no voltage)
+    out[f"loop {plant}"] = total(simulate(s, fuse=False))
+    if plant == "mujoco":
+        out["fused mujoco"] = total(simulate(s))
+        out["lanes mujoco"] = total(run_mujoco_batch([s], nthread=1, kernel="python")[0])
+    else:
+        out["lanes analytic"] = total(run_batch([s], kernel="python")[0])
+env = envs.TRMSEnv("trms-rotor", plant="analytic")
+env.scenario = override(env.scenario, {"run": {"duration": 1.0}})
+pol, (obs, _), yaw = envs.policy("smpid", env), env.reset(seed=0), 0.0
+for _ in range(1000):
+    obs, *_ = env.step(pol(obs))
+    yaw += abs(obs[0]) + abs(obs[1])
+out["env analytic"] = yaw
+vec = TRMSVectorEnv(2, kernel="python", scenario=env.scenario, plant="analytic")
+obs, _ = vec.reset(seed=0)
+for _ in range(300):
+    obs, *_ = vec.step(np.full((2, 2), 0.6))
+out["vector env lanes"] = float(np.sum(np.abs(obs[:, :2])))
+print(json.dumps(out))
+"""
 
 
-def test_the_standard_model_has_one_home():
-    """No module but kernels/standard.py writes the standard model's pitch equation (its gravity term)."""
-    hits = [p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py")
-            if "Mg * math.sin(q)" in p.read_text() or "Mg * math.sin(psi)" in p.read_text()]  # fmt: skip
-    assert hits == ["kernels/standard.py"], hits
+def _engines(tmp_path, edit=None) -> dict[str, float]:
+    """ENGINES_PROBE's numbers from a copy of the package with ``edit`` = (file, text, broken text) applied."""
+    import json
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    copy = tmp_path / ("broken" if edit else "intact")
+    shutil.copytree(PACKAGE, copy / "smpid_mujoco", ignore=shutil.ignore_patterns("__pycache__"))
+    if edit:
+        path = copy / "smpid_mujoco" / edit[0]
+        text = path.read_text()
+        assert text.count(edit[1]) == 1, edit
+        path.write_text(text.replace(edit[1], edit[2]))
+    env = {**os.environ, "PYTHONPATH": str(copy), "NUMBA_DISABLE_JIT": "1"}
+    r = subprocess.run([sys.executable, "-c", ENGINES_PROBE], capture_output=True, text=True, env=env, timeout=600,
+                       cwd=copy)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+# (the kernel's line, broken): every engine that computes it must move — an engine with its own copy of the
+# formula, under any name, would not
+ONE_HOME = {
+    "the law's sliding variable": ("kernels/law.py", "s = e2 + 2.0 * lam * e1", "s = e2 + 2.2 * lam * e1"),
+    "the standard model's gravity moment": ("kernels/standard.py", "return Mg * math.sin(q)",
+                                            "return 1.1 * Mg * math.sin(q)"),
+}  # fmt: skip
+MOVED = {  # the engines each kernel reaches: MuJoCo's own physics holds its gravity, the feed-forward not
+    "the law's sliding variable": {"loop analytic", "loop mujoco", "fused mujoco", "lanes mujoco",
+                                   "lanes analytic", "env analytic"},
+    "the standard model's gravity moment": {"loop analytic", "loop mujoco", "fused mujoco", "lanes mujoco",
+                                            "lanes analytic", "env analytic", "vector env lanes"},
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("formula", list(ONE_HOME))
+def test_each_formula_has_one_home_every_engine_calls(tmp_path, formula):
+    """Semantic, not textual: break the kernel in a copy of the package and watch every engine that
+    computes the formula change (the serial loop on both plants, the fused MuJoCo loop, the analytic and
+    MuJoCo lanes, the environment driven by the policy and the vector environment's lanes); the intact
+    copy's numbers equal the package's own. The gravity moment reaches the MuJoCo runs through the
+    controller's gravity feed-forward (trms-rotor's), the analytic plants through their pitch equation."""
+    intact = _engines(tmp_path)
+    broken = _engines(tmp_path, ONE_HOME[formula])
+    assert set(intact) == set(broken) >= MOVED[formula]
+    unmoved = sorted(e for e in MOVED[formula] if broken[e] == intact[e])
+    assert not unmoved, unmoved
 
 
 # docs/architecture.md's layers, bottom up: a module imports from its own layer or the ones below, never

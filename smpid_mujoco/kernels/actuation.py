@@ -9,10 +9,8 @@ values and the cross-reaction model's (tau1, L) — goes in and comes out.
 
 from __future__ import annotations
 
-import math
-
 from .rotor import inverse_moment_curve
-from .standard import coulomb
+from .standard import coulomb, gravity_moment
 
 ROW = (
     "rotor", "iy", "ip", "gravity", "Mg", "a1", "b1", "a2", "b2", "main_gain", "tail_gain", "u_max", "tc",
@@ -112,7 +110,7 @@ def actuate(R, v_yaw, v_pitch, pitch, rate_yaw, rate_pitch, main_tau, tail_tau, 
     ) = R  # ROW
     m_pitch = ip * v_pitch
     if gravity != 0.0:
-        m_pitch = m_pitch + Mg * math.sin(pitch)
+        m_pitch = m_pitch + gravity_moment(Mg, pitch)
     m_yaw = iy * v_yaw
     if friction != 0.0:  # the believed friction the reference's motion meets, a fraction of it
         m_yaw = m_yaw + friction * friction_moment(B1_yaw, B2_yaw, rate_yaw)

@@ -45,13 +45,19 @@ def coulomb(friction, vs, v):
     return 0.0
 
 
+def gravity_moment(Mg, q):
+    """The gravity moment on the beam at pitch q [N*m], Mg sin q (the module docstring's pitch equation):
+    the one copy the pitch equation and the gravity feed-forward (kernels.actuation) call."""
+    return Mg * math.sin(q)
+
+
 def derivatives(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x):
     """The 7 rates of x = (psi, psi', phi, phi', tau1, tau2, MR); P the parameters in PARAMS order."""
     q, dq, w, dw, r1, r2, cr = x
     I1, I2, a1, b1, a2, b2, Mg, B1p, B2p, B1y, B2y, kg, k1, T11, T10, k2, T21, T20, kc, T0, Tp = P
     m1, m2, dr1, dr2, dcr = rotor_terms(P, rotor, u1, u2, r1, r2, cr)
     fq = coulomb(friction, vs, dq)
-    ddq = (m1 - Mg * math.sin(q) - B1p * dq - B2p * fq - kg * m1 * dw * math.cos(q) + d_pitch) / I1
+    ddq = (m1 - gravity_moment(Mg, q) - B1p * dq - B2p * fq - kg * m1 * dw * math.cos(q) + d_pitch) / I1
     ddw = (m2 - B1y * dw - B2y * coulomb(friction, vs, dw) - cr + d_yaw) / I2
     return dq, ddq, dw, ddw, dr1, dr2, dcr
 
