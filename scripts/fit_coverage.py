@@ -3,12 +3,15 @@
     .venv/bin/python scripts/fit_coverage.py --out results      # results/fit_coverage.md (make fit-coverage)
 
 The setting is tests/test_fit.py's: an 8 s PRBS (excite's design, seed 2) through the standard model with
-I2 x0.85, B1_yaw x1.3 and kc x1.1 (yaw: where sgn friction bites), sampled at 100 Hz with 1 mrad of white
-noise on every angle, the first sample included, the truth run with the model's own sgn friction; then
-the same three parameters fitted from the model's values. Per plant and seed: each interval's
-|error| / half-width (<= 1: it holds the truth), converged, adequate; then the share of intervals that
-held. tests/test_fit.py::test_the_intervals_hold_the_truth_about_95_percent_of_the_time recomputes the
-analytic rows of the first five seeds.
+one of two truths — A: I2 x0.85, B1_yaw x1.3, kc x1.1; B: I2 x1.12, B1_yaw x0.85, kc x1.08 (yaw: where
+the Coulomb friction bites) — sampled at 100 Hz with 1 mrad of white noise on every angle, the first
+sample included; the truth run with the plant's default sgn friction, or with the smooth law (the base
+scenario's friction then smooth too: the model the fit declares is the data's); then the same three
+parameters fitted from the model's values with ``--friction auto`` (on sgn data the smooth surrogate, then
+the fit polished on sgn: solve.polish). Per row: each interval's signed error / half-width (|.| <= 1: it
+holds the truth), converged, adequate; per group, the share of intervals that held and the mean signed
+error (a bias shows as a mean away from 0). tests/test_fit.py recomputes the analytic rows of the first
+five seeds of both truths on sgn data.
 """
 
 from __future__ import annotations
@@ -19,45 +22,59 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-FACTORS = {"I2": 0.85, "B1_yaw": 1.3, "kc": 1.1}
+TRUTHS = {"A": {"I2": 0.85, "B1_yaw": 1.3, "kc": 1.1}, "B": {"I2": 1.12, "B1_yaw": 0.85, "kc": 1.08}}
 NOISE = 1e-3
+NAMES = ("I2", "B1_yaw", "kc")
 
 
-def main(argv: list[str]) -> int:
+def coverage_rows(plant: str, truth: str, friction: str, seeds: range):
+    """(seed, {name: signed error / half-width}, the FitResult) of each fit of the setting."""
     from smpid_mujoco.fit import fit
     from smpid_mujoco.fit.excite import design
     from smpid_mujoco.fit.synthetic import synthetic_experiment
     from smpid_mujoco.scenarios import load
 
+    seq = design(load("paper-rotor", [{"plant": {"kind": "analytic"}}]), 8.0, seed=2)
+    changes = {"kind": plant, **({"friction": "smooth"} if friction == "smooth" else {})}
+    for seed in seeds:
+        base = load("paper-rotor", [{"plant": changes}])
+        exp, values = synthetic_experiment(seq, base, TRUTHS[truth], noise=NOISE, seed=seed, name=f"seed{seed}")
+        r = fit([exp], plant=plant, params=list(NAMES), scenario=base)
+        yield seed, {k: (r.values[k] - v) / r.intervals[k] for k, v in values.items()}, r
+
+
+def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None, help="write fit_coverage.md here")
-    ap.add_argument("--seeds", type=int, default=10, help="noise seeds per plant (default 10)")
+    ap.add_argument("--seeds", type=int, default=10, help="noise seeds per setting (default 10)")
     ap.add_argument("--plants", default="analytic,mujoco")
     args = ap.parse_args(argv)
-    seq = design(load("paper-rotor", [{"plant": {"kind": "analytic"}}]), 8.0, seed=2)
-    lines = ["| plant | seed | " + " | ".join(f"{k} \\|err\\|/half" for k in FACTORS) + " | converged | adequate |",
-             "|---|---|" + "---|" * len(FACTORS) + "---|---|"]  # fmt: skip
-    summary = []
+    lines = ["| plant | data friction | truth | seed | " + " | ".join(f"{k} err/half" for k in NAMES)
+             + " | converged | adequate |", "|---|---|---|---|" + "---|" * len(NAMES) + "---|---|"]  # fmt: skip
+    summary = ["| plant | data friction | truth | intervals that held | mean signed err/half | s per fit |",
+               "|---|---|---|---|---|---|"]  # fmt: skip
+    yes = {True: "yes", False: "no"}
     for plant in args.plants.split(","):
-        held = total = 0
-        t0 = time.perf_counter()
-        for seed in range(args.seeds):
-            base = load("paper-rotor", [{"plant": {"kind": plant}}])
-            exp, truth = synthetic_experiment(seq, base, FACTORS, noise=NOISE, seed=seed, name=f"seed{seed}")
-            r = fit([exp], plant=plant, params=list(FACTORS))
-            ratios = [abs(r.values[k] - v) / r.intervals[k] for k, v in truth.items()]
-            held += sum(q <= 1.0 for q in ratios)
-            total += len(ratios)
-            yes = {True: "yes", False: "no"}
-            lines.append(f"| {plant} | {seed} | " + " | ".join(f"{q:.2f}" for q in ratios)
-                         + f" | {yes[r.converged]} | {yes[r.adequate]} |")  # fmt: skip
-            print(lines[-1], flush=True)
-        summary.append(f"- {plant}: {held} of {total} intervals held the truth ({100 * held / total:.0f} %), "
-                       f"{(time.perf_counter() - t0) / args.seeds:.1f} s per fit")  # fmt: skip
+        # MuJoCo's frictionloss is its own (a soft constraint): its data have one friction
+        for friction in ("sign", "smooth") if plant == "analytic" else ("sign",):
+            for truth in TRUTHS:
+                held, errors, t0 = 0, [], time.perf_counter()
+                for seed, ratios, r in coverage_rows(plant, truth, friction, range(args.seeds)):
+                    held += sum(abs(q) <= 1.0 for q in ratios.values())
+                    errors += list(ratios.values())
+                    lines.append(f"| {plant} | {friction} | {truth} | {seed} | "
+                                 + " | ".join(f"{ratios[k]:+.2f}" for k in NAMES)
+                                 + f" | {yes[r.converged]} | {yes[r.adequate]} |")  # fmt: skip
+                    print(lines[-1], flush=True)
+                n = len(errors)
+                summary.append(f"| {plant} | {friction} | {truth} | {held} of {n} ({100 * held / n:.0f} %) | "
+                               f"{sum(errors) / n:+.2f} | {(time.perf_counter() - t0) / args.seeds:.1f} |")  # fmt: skip
     text = "\n".join(
         ["# fit: do the 95 % intervals hold the truth?", "",
-         "Generated by `make fit-coverage` (scripts/fit_coverage.py; its docstring gives the setting).", "",
-         *lines, "", *summary, ""]
+         "Generated by `make fit-coverage` (scripts/fit_coverage.py; its docstring gives the setting: truth A "
+         "is I2 x0.85, B1_yaw x1.3, kc x1.1; truth B is I2 x1.12, B1_yaw x0.85, kc x1.08). An interval holds the "
+         "truth where |err/half| <= 1; a bias shows as a mean signed error away from 0.", "",
+         *summary, "", *lines, ""]
     )  # fmt: skip
     print("\n".join(summary))
     if args.out is not None:

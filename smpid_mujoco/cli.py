@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .config import parse_assignment
+from .config import override, parse_assignment
 from .engines.loop import make_plant, simulate, validate
 from .errors import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_OUTPUT_FAILED, InputError, Interrupted, OutputError
 from .inputs import read_inputs
@@ -99,6 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument("--out", metavar="RUN.npz", help="save the trajectory and meta as .npz")
     s.add_argument("--csv", metavar="RUN.csv", help="save the trajectory as CSV")
+    s.add_argument("--plot", metavar="RUN.png", help="a figure of the run: angles, references, inputs, gains (plots)")
     s.add_argument("--json", action="store_true", help="print the metrics as JSON (RFC 8259: NaN as null)")
     rr = s.add_argument_group("Rerun recording")
     rr.add_argument("--rrd", metavar="RUN.rrd", help="write a Rerun recording of the run (no viewer needed)")
@@ -134,9 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.add_argument(
         "--profiles",
-        default="steps,chirp,prbs",
+        default=None,
         metavar="P,...|none",
-        help="open-loop profiles from steps, chirp, prbs, or none (default: all three)",
+        help="open-loop profiles from steps, chirp, prbs, or none (default: all three; none with --inputs)",
     )
     c.add_argument("--inputs", metavar="FILE.csv", help="also compare on these open-loop inputs (t,u_main,u_tail)")
     c.add_argument(
@@ -145,7 +146,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME|FILE.toml",
         help="settings, and the closed-loop case (default: paper)",
     )
-    c.add_argument("--no-closed-loop", action="store_true", help="skip the closed-loop case")
+    loop = c.add_mutually_exclusive_group()
+    loop.add_argument("--no-closed-loop", action="store_true", help="skip the closed-loop case")
+    loop.add_argument(
+        "--closed-loop", action="store_true", help="add the closed-loop case with --inputs too (default: without)"
+    )
     c.add_argument(
         "--models",
         metavar="A,B,...",
@@ -168,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true", help="print JSON (RFC 8259: NaN as null) instead of the table")
     c.add_argument("--report", metavar="FILE.md", help="write a Markdown report")
     c.add_argument("--rrd", metavar="FILE.rrd", help="write a Rerun recording with every plant's traces overlaid")
+    c.add_argument("--plot", metavar="FILE.png", help="a figure: every case's traces overlaid (the plots extra)")
 
     m = sub.add_parser("models", help="the TRMS models and their characteristics, computed from their equations")
     m.add_argument("--json", action="store_true", help="print JSON (RFC 8259) instead of the table")
@@ -187,6 +193,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     w.add_argument("--workers", type=int, metavar="N", help="worker processes (default: one per core)")
     w.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
+    w.add_argument(
+        "--cases", type=int, metavar="N", help="draws per grid point in place of the campaign's (a quick try)"
+    )
     w.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
 
     t = sub.add_parser("tune", help="tune named fields of a campaign's scenario for its success rate (lanes)")
@@ -210,6 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="another training campaign whose runs join every evaluation, pooled (repeatable; its held-out seed "
         "moves with the first's)",
     )
+    t.add_argument("--cases", type=int, metavar="N", help="draws per grid point of every campaign (a quick try)")
     t.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
 
     f = sub.add_parser("fit", help="fit a model's parameters to measured open-loop experiments")
@@ -320,6 +330,35 @@ def _read_by(spec: str, scenario=None) -> list[tuple[str, str | None]]:
     return files
 
 
+def _replay_length(scenario, inputs, args):
+    """An open-loop replay runs as long as its inputs (the scenario's own length is a closed loop's):
+    --duration may shorten it, never stretch the last voltages over time the file does not cover (a file
+    of one row is a constant input: held for the scenario's length)."""
+    if len(inputs.t) < 2:  # one row: a constant input, held for the scenario's (or --duration's) length
+        return scenario
+    dt = scenario.run.control_period
+    # each row holds until the next, the last for the file's own last interval (a log's sample)
+    end = float(inputs.t[-1]) + (float(inputs.t[-1]) - float(inputs.t[-2]))
+    span = math.ceil(end / dt - 1e-9) * dt
+    if args.duration is None:
+        return override(scenario, {"run": {"duration": span}})
+    if args.duration > span + 1e-9:
+        raise InputError(
+            "--duration", f"{args.duration:g} s is longer than {args.inputs} ({span:g} s): its last voltages would "
+            f"be held for the rest; give at most {span:g} s",
+        )  # fmt: skip
+    return scenario
+
+
+def _excursions(tr) -> dict:
+    """Each angle's start, end, minimum and maximum over an open-loop run [rad]."""
+    out = {}
+    for axis in ("yaw", "pitch"):
+        x = np.asarray(tr[axis], dtype=float)
+        out[axis] = {"start": float(x[0]), "end": float(x[-1]), "min": float(np.min(x)), "max": float(np.max(x))}
+    return out
+
+
 def _same_file(path: str):
     """A file's identity (device, inode), or its resolved path where it cannot be read: two spellings of
     one file are equal."""
@@ -341,12 +380,18 @@ def _print_json(obj) -> None:
 def cmd_simulate(args) -> int:
     scenario = _scenario_from_args(args)
     inputs = read_inputs(args.inputs) if args.inputs is not None else None
+    if inputs is not None:
+        scenario = _replay_length(scenario, inputs, args)
     validate(scenario, inputs)
     plant = make_plant(scenario)  # the heavy imports and MuJoCo's compiler run before any output is reserved
     recording = args.rrd is not None or args.serve is not None or args.connect is not None or args.spawn
+    if args.plot is not None:
+        from .figures import require
+
+        require()
     outs = _outputs(
         args,
-        (("out", "--out"), ("csv", "--csv"), ("rrd", "--rrd")),
+        (("out", "--out"), ("csv", "--csv"), ("rrd", "--rrd"), ("plot", "--plot")),
         [("--inputs", args.inputs), *_read_by(args.scenario, scenario)],
     )
     recorder = None
@@ -362,13 +407,20 @@ def cmd_simulate(args) -> int:
             outs["out"].write(tr.write_npz, binary=True)
         if "csv" in outs:
             outs["csv"].write(tr.write_csv, binary=False)
+        if "plot" in outs:
+            from .figures import run_figure
+
+            png = run_figure(tr, f"{scenario.name}: {tr.meta['plant']['plant']}, {scenario.plant.actuation}")
+            outs["plot"].write(lambda f: f.write(png), binary=True)
         if recorder is not None and recorder.url is None:
             recorder.close()  # it was closing while the files above were written
     except BaseException:
         if recorder is not None:
             recorder.abort()
         raise
-    metrics = summary(tr)
+    # open loop no reference applies: the angles' excursions, not tracking metrics against set-points
+    metrics = summary(tr) if inputs is None else None
+    excursions = _excursions(tr) if inputs is not None else None
     unit = tr.meta["plant"]["input_unit"]
     if args.json:
         _print_json(
@@ -380,6 +432,7 @@ def cmd_simulate(args) -> int:
                 "steps": len(tr),
                 "diverged": tr.diverged,
                 "metrics": metrics,
+                **({"excursions": excursions} if excursions is not None else {}),
             }
         )
     else:
@@ -388,7 +441,12 @@ def cmd_simulate(args) -> int:
             f"{scenario.plant.actuation}, {tr.meta['mode']}, {len(tr)} steps of "
             f"{scenario.run.control_period:g} s"
         )
-        print(format_table(metrics, unit))
+        if metrics is not None:
+            print(format_table(metrics, unit))
+        else:
+            print(f"{'open loop [rad]':<16}{'start':>10}{'end':>10}{'min':>10}{'max':>10}")
+            for axis, e in excursions.items():
+                print(f"{axis:<16}" + "".join(f"{e[k]:>10.4g}" for k in ("start", "end", "min", "max")))
     code = 0
     if tr.diverged:
         files = ", ".join(o.path for o in outs.values())
@@ -443,7 +501,7 @@ def cmd_compare(args) -> int:
     scenario = _scenario_from_args(args)
     if plants and "second-order" in plants and scenario.plant.actuation != "torque":
         raise InputError("--plants", "the second-order plant takes accelerations; compare it in torque actuation")
-    inputs, measured, outs = _comparison_files(args, scenario, read_measured)
+    scenario, inputs, measured, outs = _comparison_files(args, scenario, read_measured)
     result = compare(
         scenario,
         plants=plants,
@@ -469,7 +527,12 @@ def cmd_models(args) -> int:
 
 
 def _profiles_and_tolerance(args, allowed: tuple[str, ...]) -> tuple[str, ...]:
-    """The comparison's profiles (``none`` for none), each one allowed, and a positive finite tolerance."""
+    """The comparison's profiles (``none`` for none), each one allowed, and a positive finite tolerance; with
+    --inputs the comparison is of those inputs alone unless --profiles or --closed-loop add more."""
+    if args.profiles is None:  # the user's own inputs are what was asked; else all the profiles
+        args.profiles = "none" if args.inputs else ",".join(allowed)
+    if args.inputs and not args.closed_loop:
+        args.no_closed_loop = True  # the closed loop with --inputs only where asked (--closed-loop)
     profiles = () if args.profiles.strip() == "none" else tuple(p.strip() for p in args.profiles.split(","))
     for p in profiles:
         if p not in allowed:
@@ -480,15 +543,22 @@ def _profiles_and_tolerance(args, allowed: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def _comparison_files(args, scenario, read_measured):
-    """A comparison's --inputs and --measured, read, and its outputs reserved (none naming an input)."""
+    """A comparison's --inputs and --measured, read, and its outputs reserved (none naming an input); the
+    scenario as long as the inputs where they are given (_replay_length)."""
     inputs = read_inputs(args.inputs) if args.inputs else None
+    if inputs is not None:
+        scenario = _replay_length(scenario, inputs, args)
     measured = read_measured(args.measured) if args.measured else None
+    if args.plot is not None:
+        from .figures import require
+
+        require()
     outs = _outputs(
         args,
-        (("report", "--report"), ("rrd", "--rrd")),
+        (("report", "--report"), ("rrd", "--rrd"), ("plot", "--plot")),
         [("--inputs", args.inputs), ("--measured", args.measured), *_read_by(args.scenario, scenario)],
     )
-    return inputs, measured, outs
+    return scenario, inputs, measured, outs
 
 
 def _compare_models(args, compare_models, read_measured, profiles: tuple[str, ...]) -> int:
@@ -501,7 +571,7 @@ def _compare_models(args, compare_models, read_measured, profiles: tuple[str, ..
     if args.duration is not None:
         overrides.append({"run": {"duration": args.duration}})
     scenario = load(args.scenario, overrides)
-    inputs, measured, outs = _comparison_files(args, scenario, read_measured)
+    scenario, inputs, measured, outs = _comparison_files(args, scenario, read_measured)
     plants = ("analytic",) if args.plants is None else tuple(p.strip() for p in args.plants.split(",") if p.strip())
     for p in plants:
         if p not in PLANTS:
@@ -529,6 +599,11 @@ def _report_comparison(args, outs, result, scenario, compared: str) -> int:
         from .recording import record_comparison
 
         record_comparison(outs["rrd"], result, scenario)
+    if "plot" in outs:
+        from .figures import comparison_figure
+
+        png = comparison_figure(result, f"{scenario.name}: {compared}s compared")
+        outs["plot"].write(lambda f: f.write(png), binary=True)
     if args.json:
         _print_json(result.to_json())
     else:
@@ -549,6 +624,7 @@ def cmd_sweep(args) -> int:
         workers=args.workers,
         address=args.address,
         quiet=args.quiet,
+        cases=args.cases,
     )
     if not args.quiet:
         for e in result.summary:
@@ -570,7 +646,7 @@ def cmd_tune(args) -> int:
     except ImportError:
         raise InputError("tune", "needs scipy: pip install 'smpid-mujoco[campaign]'") from None
     r = tune(args.campaign, args.fields, args.budget, args.out, seed=args.seed, held_out_seed=args.held_out_seed,
-             quiet=args.quiet, also=tuple(args.also))  # fmt: skip
+             quiet=args.quiet, also=tuple(args.also), cases=args.cases)  # fmt: skip
     if not args.quiet:
         for name, (success, _) in (("training", r.training["tuned"]), ("held-out", r.held_out["tuned"])):
             base = (r.training if name == "training" else r.held_out)["base"][0]

@@ -56,25 +56,38 @@ def test_synthetic_truth_is_recovered_within_the_reported_intervals(excitation, 
     assert result.before[0]["pitch"] > 10 * NOISE
 
 
-def test_the_intervals_hold_the_truth_about_95_percent_of_the_time(excitation):
-    """A truth the other tests do not use (I2 x0.85, B1_yaw x1.3, kc x1.1; yaw, where sgn friction bites),
-    five noise seeds: 15 intervals, each should hold its truth with probability 0.95 — at least 13 of 15
-    (P(X <= 12) = 3.6 % for Binomial(15, 0.95)), none missing it by more than 3 half-widths; every fit
-    converged and adequate, its residual at the noise and the noise estimated to within 15 %."""
-    factors = {"I2": 0.85, "B1_yaw": 1.3, "kc": 1.1}
-    held, worst = 0, 0.0
-    for seed in range(5):
-        exp, truth = measured(excitation, "analytic", factors=factors, seed=seed)
-        result = fit([exp], params=list(factors))
+@pytest.mark.parametrize("truth", ["A", "B"])
+def test_the_intervals_hold_the_truth_about_95_percent_of_the_time(truth):
+    """make fit-coverage, reduced: its two truths on sgn-friction data (A: I2 x0.85, B1_yaw x1.3, kc x1.1;
+    B: I2 x1.12, B1_yaw x0.85, kc x1.08 — the probe's, whose intervals held 10 of 15 times with every error
+    on one side before the fit was polished on sgn), five noise seeds: the rows recompute to the ones
+    results/fit_coverage.md shows; 15 intervals, each should hold its truth with probability 0.95 — at
+    least 13 of 15 (P(X <= 12) = 3.6 % for Binomial(15, 0.95)), none missing it by more than 3
+    half-widths, the errors not leaning one way (mean signed error within half a half-width: a bias of a
+    model error would show there); every fit converged and adequate, its residual at the noise and the
+    noise estimated to within 15 %."""
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "scripts"))
+    import fit_coverage
+
+    shown = (root / "results" / "fit_coverage.md").read_text().splitlines()
+    held, worst, signed = 0, 0.0, []
+    for seed, ratios, result in fit_coverage.coverage_rows("analytic", truth, "sign", range(5)):
         assert result.converged and result.adequate, result.judged["warnings"]
-        for name, value in truth.items():
-            ratio = abs(result.values[name] - value) / result.intervals[name]
-            held += ratio <= 1.0
-            worst = max(worst, ratio)
-        for axis in ("yaw", "pitch"):
+        for axis in ("yaw", "pitch"):  # the residual at the noise, and the noise estimated to within 15 %
             assert abs(result.judged["noise_rms"][axis] - NOISE) < 0.15 * NOISE
             assert result.judged["residual_rms"][axis] < 1.1 * NOISE
+        row = (f"| analytic | sign | {truth} | {seed} | " + " | ".join(f"{ratios[k]:+.2f}" for k in fit_coverage.NAMES)
+               + " | yes | yes |")  # fmt: skip
+        assert row in shown, row
+        held += sum(abs(q) <= 1.0 for q in ratios.values())
+        worst = max(worst, *(abs(q) for q in ratios.values()))
+        signed += list(ratios.values())
     assert held >= 13 and worst < 3.0, (held, worst)
+    assert abs(np.mean(signed)) < 0.5, signed
 
 
 def test_a_fit_across_models_lowers_the_residual_and_says_the_model_is_inadequate(excitation):
@@ -103,7 +116,7 @@ def test_a_fit_stopped_by_its_iteration_limit_is_not_converged(excitation):
 
     exp, _ = measured(excitation, "analytic", factors={"I1": 1.4})
     result = fit([exp], params="I1", max_iterations=1, starts=1)
-    assert not result.converged and not result.adequate
+    assert not result.converged  # (the polish on sgn friction, solve.polish, may still reach the optimum)
     assert any("not converged" in w for w in result.judged["warnings"])
     exp, _ = measured(excitation, "analytic", factors={"I1": 1.02})
     result = fit([exp], params="I1", max_iterations=1, starts=1)
@@ -126,15 +139,19 @@ def test_the_intervals_are_mujoco_sysid_s():
 
 
 def test_the_cli_writes_a_loadable_fitted_scenario_and_a_report(tmp_path, excitation):
+    from smpid_mujoco.fit.report import is_fit_figure
+
     exp, truth = measured(excitation, "analytic")
     (tmp_path / "u.csv").write_text(to_csv(excitation))
     write_log(tmp_path / "y.csv", exp)
+    write_log(tmp_path / "y2.csv", measured(excitation, "analytic", seed=6)[0])  # another log: the validation
     code, out, err = run_cli(
         "fit", "--inputs", tmp_path / "u.csv", "--measured", tmp_path / "y.csv", "--params", "I1,Mg",
-        "--validate", tmp_path / "u.csv", tmp_path / "y.csv", "--out", tmp_path / "fitted.toml",
+        "--validate", tmp_path / "u.csv", tmp_path / "y2.csv", "--out", tmp_path / "fitted.toml",
         "--report", tmp_path / "fit.md",
     )  # fmt: skip
     assert code == 0, err
+    assert is_fit_figure(str(tmp_path / "fit.png")) and not is_fit_figure(str(tmp_path / "u.csv"))  # may replace
     fitted = load(str(tmp_path / "fitted.toml"))
     assert abs(fitted.params.I1 - truth["I1"]) < 0.02 * truth["I1"]  # B1_pitch is off by 20 %: I1, Mg absorb it
     assert fitted.controller.model.params == fitted.params  # the controller is given the fitted model

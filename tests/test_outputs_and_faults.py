@@ -225,7 +225,7 @@ def test_a_signal_mid_run_removes_every_temporary_and_keeps_the_old_file(in_tmp,
 # ---- the MuJoCo plant never hides a numerical failure ----
 def test_mujoco_failure_is_exit_3_with_its_message_and_the_rows_applied(in_tmp):
     (in_tmp / "in.csv").write_text("t,u_main,u_tail\n0,0.01,0\n0.1,1e300,0\n")
-    r = cli("simulate", "--inputs", "in.csv", "--duration", "0.3", "--out", "run.npz", cwd=in_tmp)
+    r = cli("simulate", "--inputs", "in.csv", "--out", "run.npz", cwd=in_tmp)  # the file's 0.2 s
     assert r.returncode == 3, r.stderr
     one_line_error(r.stderr, "the plant failed at t = 0.1 s: MuJoCo: Nan, Inf or huge value in CTRL")
     assert "kept 100 steps in run.npz" in r.stderr
@@ -242,7 +242,9 @@ def test_strict_json_when_a_metric_overflows(in_tmp):
     assert code == 3 and "Traceback" not in err and "Warning" not in err
     report = strict_json(out)
     assert report["steps"] == 1 and report["diverged"]["reason"].startswith("|pitch| = 4.99833e+193 exceeds")
-    assert report["metrics"]["pitch"]["rms_control"] is None and report["metrics"]["pitch"]["peak_control"] == 1e200
+    # open loop no reference applies: no tracking metrics, the kept row's angles (strict JSON numbers)
+    assert report["metrics"] is None and report["excursions"]["pitch"] == {"start": 0.5, "end": 0.5, "min": 0.5,
+                                                                           "max": 0.5}  # fmt: skip
 
 
 # ---- compare: a diverged plant is reported, not an IndexError ----
@@ -258,7 +260,7 @@ def test_compare_refuses_a_start_outside_the_bounds_and_a_trace_of_no_rows_has_n
         "compare", "--set", "initial.pitch=7", "--profiles", "none", "--plants", "analytic,rigid", "--json"
     )
     assert code == 2 and out == ""
-    one_line_error(err, "initial.pitch: = 7 is outside the run's bound run.max_abs_angle")
+    one_line_error(err, "initial.pitch: = 7 rad is outside params.pitch_range = [-1, 1]")
     from smpid_mujoco.compare import Trace, deviation
 
     empty = Trace("failed at reset", np.zeros(0), np.zeros(0), np.zeros(0), {})

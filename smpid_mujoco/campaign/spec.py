@@ -442,6 +442,14 @@ def load_campaign(path: str | Path, option: str = "CAMPAIGN") -> Campaign:
     except OSError as exc:
         raise InputError(option, f"cannot read {path}: {exc.strerror or exc}") from None
     data = read_toml(raw, str(path), option)
+    scenario_tables = set(data) & {f.name for f in dataclasses.fields(Scenario)} - set(KEYS)
+    if scenario_tables and "base" not in data:
+        shown = ", ".join(sorted(scenario_tables - {"name", "description"})[:3])
+        raise InputError(
+            option, f"{path} is a scenario ({shown}, ...), not a campaign: a campaign names it "
+            f'as its base — base = "{p.name}", cases = 20 and a [vary] table (docs/campaigns.md), or a shipped '
+            "campaign such as robustness with --cases",
+        )  # fmt: skip
     data.setdefault("name", p.stem)
     return from_dict(data, where=p.parent)
 
@@ -465,3 +473,13 @@ def input_files(
         if isinstance(f, str) and f:
             files.append((f"reference.{axis}.file", f))
     return files
+
+
+def with_cases(campaign: Campaign, cases: int | None, option: str = "--cases") -> Campaign:
+    """``campaign`` with ``cases`` draws per grid point (None: its own): a shipped campaign shrunk for a
+    quick try (its first draws: case i's draws do not depend on how many there are)."""
+    if cases is None:
+        return campaign
+    if isinstance(cases, bool) or not isinstance(cases, int) or not 1 <= cases <= MAX_CASES:
+        raise InputError(option, f"must be a whole number in 1..{MAX_CASES}; got {cases!r}")
+    return dataclasses.replace(campaign, cases=cases)

@@ -32,7 +32,7 @@ from ..errors import InputError, OutputError
 from ..outputs import Output, check_apart
 from ..schema import Scenario
 from .engines import engine
-from .spec import Campaign, input_files, load_campaign
+from .spec import Campaign, input_files, load_campaign, with_cases
 
 
 @dataclass
@@ -196,9 +196,11 @@ def sweep(
     address: str | None = None,
     quiet: bool = False,
     report: bool = True,
+    cases: int | None = None,
 ) -> CampaignResult:
     """Run ``campaign`` (a Campaign or a campaign file) into ``out`` (module docstring); resumes.
-    ``engine_name`` None: engines.default_engine (batch where the runs are lanes and numba compiles them)."""
+    ``engine_name`` None: engines.default_engine (batch where the runs are lanes and numba compiles them);
+    ``cases``: draws per grid point in place of the campaign's (its first ones: a quick try)."""
     for value, name, kinds in ((engine_name, "engine_name", str), (address, "address", str)):
         if value is not None and not isinstance(value, kinds):
             raise InputError(name, f"must be text or None; got {type(value).__name__}")
@@ -209,6 +211,7 @@ def sweep(
     source = None if isinstance(campaign, Campaign) else campaign
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign)
+    campaign = with_cases(campaign, cases)
     if engine_name is None:  # the fastest engine that takes the campaign's runs
         from .engines import default_engine
 

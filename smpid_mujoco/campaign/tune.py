@@ -47,7 +47,7 @@ from ..scenarios import controller_model, scenario_data
 from ..schema import Scenario
 from .report import rate_text
 from .run import run_rows
-from .spec import Campaign, input_files, load_campaign
+from .spec import Campaign, input_files, load_campaign, with_cases
 
 # the fields' defaults without bounds: a decade either side of the base value (a positive number)
 DECADE = 10.0
@@ -212,12 +212,14 @@ def tune(
     held_out_seed: int | None = None,
     quiet: bool = False,
     also: tuple = (),
+    cases: int | None = None,
 ) -> TuneResult:
     """Tune ``fields`` of ``campaign`` (and of the ``also`` campaigns, their runs pooled with its) with at
     most ``budget`` runs (module docstring) into ``out``. Everything is checked before the first run: the
     arguments, each field's bounds, that no output is an input, that no pooled campaign is another's twin
     and that no training draws are held-out draws; DIR is another tuning's (refused) unless it was made
-    by the same command on the same base scenario with the same code."""
+    by the same command on the same base scenario with the same code. ``cases``: draws per grid point of
+    every campaign in place of their own (a quick try)."""
     from scipy.optimize import differential_evolution
 
     from .sweep import versions
@@ -231,9 +233,10 @@ def tune(
     source = None if isinstance(campaign, Campaign) else campaign
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign)
+    campaign = with_cases(campaign, cases)
     others, reads = [], input_files(campaign, source)
     for c in also:
-        other = c if isinstance(c, Campaign) else load_campaign(c, option="--also")
+        other = with_cases(c if isinstance(c, Campaign) else load_campaign(c, option="--also"), cases)
         others.append(other)
         reads += input_files(other, None if isinstance(c, Campaign) else c, option=f"--also {other.name}")
     if isinstance(fields, str):

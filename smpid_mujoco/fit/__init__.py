@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass
@@ -17,7 +18,7 @@ from ..config import override
 from ..errors import InputError
 from ..scenarios import load
 from .problem import Experiment, Problem, fit_parameters, read_bounds, read_experiment
-from .solve import Fit, check_identifiable, solve, verdict
+from .solve import Fit, check_identifiable, polish, solve, verdict
 
 PLANTS = ("analytic", "mujoco")
 FRICTIONS = ("auto", "sign", "smooth", "none")
@@ -190,8 +191,15 @@ def fit(
         held_out = validate if isinstance(validate, Experiment) else read_experiment(*validate, option="--validate")
     check_identifiable(problem)
     problem.progress = progress
-    before = problem.rms(problem.start)
     result = solve(problem, plant, max_iterations, starts)
+    if problem.scenario.plant.friction != problem.base_friction and friction == "auto":
+        # the smooth law stood in for sgn while solving: the fit is then the declared model's (solve.polish)
+        # and judged on it, as its fitted.toml will run
+        problem = dataclasses.replace(
+            problem, scenario=override(problem.scenario, {"plant": {"friction": problem.base_friction}})
+        )
+        result = polish(problem, result)
+    before = problem.rms(problem.start)
     after = problem.rms(result.x)
     validation = None
     if held_out is not None:

@@ -64,6 +64,7 @@ class Fit:
     by_tolerance: bool = True  # the solver stopped on its tolerances, not on its iteration limit
     stationarity: float = 0.0  # max_j |theta_j (J^T r)_j| / |r|^2 at the end
     starts: int = 1  # how many starts were run
+    jac: np.ndarray | None = None  # the residual's Jacobian at x (the solver's)
 
 
 def jacobian(problem: Problem, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
@@ -203,8 +204,57 @@ def _one(problem: Problem, plant: str, x0: np.ndarray, max_iterations: int, cost
     if interval is not None:  # sysid's own intervals for the MuJoCo fit (the same formula: tests)
         half = interval
     rr = float(r @ r)
-    stationarity = float(np.max(np.abs(np.maximum(np.abs(x), problem.scale) * (J.T @ r)))) / max(rr, 1e-300)
-    return Fit(x, half, corr, cost_start, rr / 2, plant, iterations, message, log, by_tolerance, stationarity)
+    return Fit(x, half, corr, cost_start, rr / 2, plant, iterations, message, log, by_tolerance,
+               _stationarity(problem, x, J, r), jac=J)  # fmt: skip
+
+
+def _stationarity(problem: Problem, x: np.ndarray, J: np.ndarray, r: np.ndarray) -> float:
+    """max_j |theta_j (J^T r)_j| / |r|^2 (module docstring: converged)."""
+    return float(np.max(np.abs(np.maximum(np.abs(x), problem.scale) * (J.T @ r)))) / max(float(r @ r), 1e-300)
+
+
+POLISH_STEPS = 20  # Gauss-Newton steps on the declared model at most (polish)
+POLISH_TOLERANCE = 0.01  # a step below this share of every half-width: polished
+POLISH_HALVINGS = 6  # a step halved this often without lowering the cost: the declared model's optimum
+
+
+def polish(exact: Problem, surrogate: Fit) -> Fit:
+    """The fit moved from the smooth-friction surrogate's optimum to the declared model's (sgn friction):
+    damped Gauss-Newton steps theta <- theta - a J^+ r_exact(theta), J the surrogate's Jacobian at its
+    optimum, held, a halved until the declared model's cost falls (Armijo's backtracking: J. E. Dennis,
+    R. B. Schnabel, "Numerical Methods for Unconstrained Optimization and Nonlinear Equations", SIAM 1996,
+    sec. 6.3 and 10.2). The surrogate's finite differences are what the sgn law denies a solver (its
+    residual jumps with theta); its optimum is not the declared model's (the smooth law is a model error
+    the intervals do not carry: on sgn-friction data they held the truth 10 of 15 times, every error on
+    one side). The residual here is the declared model's, so the optimum and the intervals s^2 (J^T J)^-1
+    are that model's. Polished when a step is below POLISH_TOLERANCE of every half-width or no step of
+    POLISH_HALVINGS halvings lowers the cost (at a jump of the residual: nothing nearer to find); still
+    moving after POLISH_STEPS steps, it is not converged."""
+    J = surrogate.jac
+    x = surrogate.x.copy()
+    r = exact.residual(x)
+    cost = float(r @ r)
+    settled = False
+    for _ in range(POLISH_STEPS):
+        step = np.linalg.lstsq(J, r, rcond=None)[0]
+        for _ in range(POLISH_HALVINGS + 1):
+            trial = np.clip(x - step, exact.lower, exact.upper)
+            r_trial = exact.residual(trial)
+            if float(r_trial @ r_trial) < cost:
+                break
+            step = 0.5 * step
+        else:  # no step along the direction lowers the cost
+            settled = True
+            break
+        x, r, cost = trial, r_trial, float(r_trial @ r_trial)
+        if np.all(np.abs(step) <= POLISH_TOLERANCE * np.maximum(surrogate.interval, 1e-300)):
+            settled = True
+            break
+    half, corr = statistics(r, J, x)
+    message = f"{surrogate.message}; then polished on the declared model's sgn friction"
+    return Fit(x, half, corr, surrogate.cost_start, cost / 2, surrogate.solver, surrogate.iterations, message,
+               surrogate.log, surrogate.by_tolerance and settled, _stationarity(exact, x, J, r), surrogate.starts,
+               J)  # fmt: skip
 
 
 def _scipy(problem: Problem, x0: np.ndarray, max_iterations: int):
