@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
+from smpid_mujoco.campaign.report import quantile_with_interval
 from smpid_mujoco.outputs import Output
 
 HEAD = "| {} | runs | success | saturated last 1 s | yaw \\|final error\\| p50, p90 [rad] |"
@@ -34,7 +35,8 @@ def controller_rows(table: dict, by: str = "controller.kind") -> list[str]:
         m = np.array([k == kind for k in table[by]])
         err = np.array([np.nan if v is None else v for v in np.array(table["yaw.final_error"], dtype=object)[m]])
         err = np.abs(err[np.isfinite(err)])
-        p50, p90 = (f"{np.quantile(err, q):.3g}" if err.size else "-" for q in (0.5, 0.9))
+        # the campaign report's own percentile (inverted CDF: an observed value), so both tables agree
+        p50, p90 = (f"{quantile_with_interval(err, q)[0]:.3g}" if err.size else "-" for q in (0.5, 0.9))
         success = np.array(table["success"])[m]
         saturated = np.array(table["saturated_last"])[m]
         lines.append(f"| {kind} | {m.sum()} | {_pct(success.mean())} | {_pct(saturated.mean())} | {p50}, {p90} |")

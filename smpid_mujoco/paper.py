@@ -143,7 +143,7 @@ def metrics_table(rows: list[Row], unit: str) -> str:
             lines.append(
                 f"| {r.label}{diverged} | {r.plant} | {axis} | {_cell(a['settling_time_2pct'])} | "
                 f"{_cell(a['overshoot_pct'], '{:.1f}')} | {_cell(a['iae'])} | {_cell(a['ise'])} | "
-                f"{_cell(a['rms_control'])} | {_cell(a['peak_control'])} | {_cell(a['chattering'], '{:.0f}')} | "
+                f"{_cell(a['rms_control'])} | {_cell(a['peak_control'])} | {_cell(a['chattering'])} | "
                 f"{_cell(a['final_error'], '{:.2e}')} | {gains} |"
             )
     return "\n".join(lines)

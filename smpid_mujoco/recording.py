@@ -287,6 +287,8 @@ def blueprint(conditions: frozenset[str] = frozenset()) -> rrb.Blueprint:
             axis_column("pitch"),
             column_shares=[2, 1, 1],
         ),
+        # the plots against simulated seconds, not the step index the viewer would pick first
+        rrb.TimePanel(timeline="sim_time"),
         collapse_panels=True,
     )
 

@@ -1,10 +1,10 @@
 """Every command line of README.md and docs/ runs as printed: each shell block's lines, in the page's
 order, in a fresh directory per page (so a line may use what an earlier one made, as a reader's would),
 reduced where slow — runs of at most 0.3 s (a replay: as long as its file), excitations of 4 s,
-campaigns of 2 cases, tunings of 144 runs, fits of two iterations — and each ends with exit 0 (or 3 where its line says the run fails), no
-traceback. Not run here: ``make`` targets (the Makefile must have each: checked), ``pip install`` lines,
-and the live viewers (``--serve``, ``--connect``, ``--spawn``: tests/test_recording.py runs them against
-a real receiver)."""
+campaigns of 2 cases, tunings of 144 runs, fits of two iterations — and each ends with exit 0 (or 3
+where its line says the run fails), no traceback. Not run here: ``make`` targets (the Makefile must have
+each: checked), ``pip install`` lines, and the live viewers (``--serve``, ``--connect``, ``--spawn``:
+tests/test_recording.py runs them against a real receiver)"""
 
 from __future__ import annotations
 

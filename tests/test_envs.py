@@ -458,3 +458,16 @@ def test_each_reference_rate_in_the_observation_is_the_derivative_of_its_referen
         np.testing.assert_allclose((ref[2:] - ref[:-2]) / (2 * h), rate[1:-1], atol=1e-6, err_msg=axis)
         np.testing.assert_allclose((rate[2:] - rate[:-2]) / (2 * h), acc[1:-1], atol=1e-4, err_msg=axis)
         assert np.max(np.abs(rate)) == pytest.approx(2 * np.pi / period * amplitude, rel=1e-3)
+
+
+def test_the_documented_snippet_prints_what_the_page_says(capsys):
+    """docs/gymnasium.md's example, run as printed (its random policy seeded): the two lines it shows."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "gymnasium.md").read_text()
+    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    exec(compile(code, "docs/gymnasium.md", "exec"), {})
+    printed = capsys.readouterr().out.strip().splitlines()
+    shown = re.findall(r"`((?:smpid|random): return [^`]+)`", " ".join(text.split()))
+    assert printed == shown[:2], (printed, shown)

@@ -17,6 +17,8 @@ from smpid_mujoco.fit.solve import statistics
 from smpid_mujoco.fit.synthetic import synthetic_experiment
 from smpid_mujoco.scenarios import load
 
+pytestmark = pytest.mark.slow  # fits of seconds to minutes: `pytest -m "not slow"` skips them
+
 TRUTH = {"I1": 1.2, "B1_pitch": 0.8, "Mg": 1.1}  # the machine's parameters, as factors of the model's
 NOISE = 1e-3  # rad, white, on each measured angle
 

@@ -142,8 +142,12 @@ def test_scenario_document_is_the_resolved_scenario(recorded):
 
 def test_blueprint_is_present_and_the_file_verifies(recorded):
     path, _, _ = recorded
-    stores = RrdReader(str(path)).blueprints()
+    reader = RrdReader(str(path))
+    stores = reader.blueprints()
     assert len(stores) == 1 and stores[0].application_id == "smpid-mujoco"
+    # the time panel on the simulated seconds (the plots against t, not the step index)
+    panels = [ch for ch in reader.stream(store=stores[0]) if ch.entity_path == "/time_panel"]
+    assert panels and any("sim_time" in str(ch.to_record_batch()) for ch in panels)
     r = subprocess.run([RERUN, "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
 

@@ -218,21 +218,21 @@ def test_tastemirov_axis_accelerations_solve_its_symmetric_mass_matrix():
         u_tail, u_main = rng.uniform(-2.5, 2.5, 2)
         _, ddpsi, _, ddphi, _, _ = f(x, u_tail, u_main)
         psi = x[0]
-        h, j = T.H(psi), T.J(psi)
+        h, j = _H(T, psi), _J(T, psi)
         # Q_phi and Q_psi from the accelerations' own definitions: J phi'' - H psi'' and the pitch row
         q_phi = j * ddphi - h * ddpsi
         q_psi = (T.Ipsi - T.It1) * ddpsi - h * ddphi
         solved = np.linalg.solve([[T.Ipsi - T.It1, -h], [-h, j]], [q_psi, q_phi])
         assert solved == pytest.approx([ddpsi, ddphi], rel=1e-10, abs=1e-12)
         # and Q_psi is the model's generalised force: the equation with the H^2/J denominator
-        assert ddpsi == pytest.approx((q_psi + h * q_phi / j) / T.pitch_inertia(psi), rel=1e-10, abs=1e-12)
+        assert ddpsi == pytest.approx((q_psi + h * q_phi / j) / _pitch_inertia(T, psi), rel=1e-10, abs=1e-12)
 
 
 def test_tastemirov_rest_and_small_signal_pitch():
     c = characteristics(TASTEMIROV)
     rest = math.atan2(-T.Gy, -T.Gz)
     assert c["rest_pitch"] == pytest.approx(rest, abs=1e-12) and c["rest_pitch"] == pytest.approx(-0.537, abs=1e-3)
-    d = T.pitch_inertia(rest)
+    d = _pitch_inertia(T, rest)
     w = math.sqrt(math.hypot(T.Gy, T.Gz) / d)  # gravity's stiffness over the effective pitch inertia
     assert c["pitch_frequency"] == pytest.approx(w, rel=1e-6)
     # damping: viscous plus the slope of the smoothed Coulomb friction tanh(20 v) at rest
@@ -261,7 +261,7 @@ def test_tastemirov_hold_voltages_solve_its_static_equations():
         return -T.Crm * wm * wm * math.cos(th)
 
     def balance(th):
-        return T.Ctm * T.lm * wm * wm - T.Gy * math.cos(th) + T.Gz * math.sin(th) + T.H(th) * q_phi(th) / T.J(th)
+        return T.Ctm * T.lm * wm * wm - T.Gy * math.cos(th) + T.Gz * math.sin(th) + _H(T, th) * q_phi(th) / _J(T, th)
 
     lo, hi = T.rest_pitch, T.rest_pitch + 1.0  # bisection: main thrust lifts the beam above rest
     assert balance(lo) > 0.0 > balance(hi)
@@ -490,8 +490,8 @@ def _tastemirov_energy(p, x):
     psi, dpsi, phi, dphi, wm, wt = x
     c, s = math.cos(psi), math.sin(psi)
     kinetic = (
-        0.5 * p.J(psi) * dphi**2
-        - p.H(psi) * dphi * dpsi
+        0.5 * _J(p, psi) * dphi**2
+        - _H(p, psi) * dphi * dpsi
         + 0.5 * (p.Ipsi - p.It1) * dpsi**2
         + 0.5 * p.Im1 * (wm + dphi * c) ** 2
         + 0.5 * p.It1 * (wt + dpsi) ** 2
@@ -547,7 +547,7 @@ def test_tastemirov_mujoco_derives_the_models_accelerations_from_its_bodies():
         dx = f(x, u_tail, u_main)
         got = [d.qacc[vp], d.qacc[vy], d.qacc[vm], d.qacc[vt]]
         assert got == pytest.approx([dx[1], dx[3], dx[4], dx[5]], rel=1e-9, abs=1e-9)
-        psi, j, h = x[0], T.J(x[0]), T.H(x[0])
+        psi, j, h = x[0], _J(T, x[0]), _H(T, x[0])
         q_psi = (T.Ipsi - T.It1) * dx[1] - h * dx[3]
         q_phi_as_published = j * dx[3] - h * dx[1] + T.Crm * x[4] * abs(x[4]) * math.cos(psi)
         published = (q_psi + h * q_phi_as_published / j) / (T.Ipsi - T.It1 - h / j)
@@ -686,3 +686,17 @@ def test_trms_rotor_models_meets_the_rotor_goal_on_both_identified_models(name):
     assert settle["yaw"] is not None and settle["yaw"] < 15.0
     assert settle["pitch"] is not None and settle["pitch"] < 15.0
     assert saturated_fraction(tr, after=15.0) == {"yaw": 0.0, "pitch": 0.0}
+
+
+# Tastemirov et al. (2017)'s inertias, written here from the paper (the model's own are the kernel's,
+# kernels/tastemirov2017.py): the yaw inertia J(psi), the axes' coupling H(psi), pitch's effective inertia
+def _J(p, psi):
+    return p.Iphi + (p.Ic - p.Im1) * math.cos(psi) ** 2
+
+
+def _H(p, psi):
+    return p.Hy * math.sin(psi) + p.Hz * math.cos(psi)
+
+
+def _pitch_inertia(p, psi):
+    return p.Ipsi - p.It1 - _H(p, psi) ** 2 / _J(p, psi)

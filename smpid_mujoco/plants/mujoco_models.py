@@ -319,7 +319,7 @@ class TastemirovMujocoPlant(_IdentifiedMujocoPlant):
         mujoco.mj_setConst(m, d)
         self.rest = p.rest_pitch
         self.internal_units = dict.fromkeys(self.internal_names, TASTEMIROV2017.rotor_state_unit)
-        self.nominal_inertia_yaw, self.nominal_inertia_pitch = p.J(self.rest), p.pitch_inertia(self.rest)
+        self.nominal_inertia_yaw, self.nominal_inertia_pitch = TASTEMIROV2017.inertias(p, self.rest)
         joints = [m.joint(n) for n in ("yaw", "pitch", "tail_rotor", "main_rotor")]
         self._q = tuple(int(j.qposadr[0]) for j in joints)
         self._v = tuple(int(j.dofadr[0]) for j in joints)

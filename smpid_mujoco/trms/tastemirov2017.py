@@ -108,22 +108,10 @@ class Tastemirov2017Params:
         if not self.pitch_range[0] < self.pitch_range[1]:
             raise InputError(f"{where}.pitch_range" if where else "pitch_range", "must be [low, high] with low < high")
 
-    def J(self, psi: float) -> float:
-        """Yaw inertia at pitch psi."""
-        return self.Iphi + (self.Ic - self.Im1) * math.cos(psi) ** 2
-
-    def H(self, psi: float) -> float:
-        """Inertia coupling of pitch and yaw at pitch psi."""
-        return self.Hy * math.sin(psi) + self.Hz * math.cos(psi)
-
     @property
     def rest_pitch(self) -> float:
         """Where gravity vanishes and is restoring: G_z sin psi = G_y cos psi [rad above horizontal]."""
         return math.atan2(-self.Gy, -self.Gz)  # the branch where dQ/dpsi = G_y sin + G_z cos < 0 (Gz < 0)
-
-    def pitch_inertia(self, psi: float) -> float:
-        """The pitch axis's effective inertia with yaw free: I_psi - I_t1 - H^2/J."""
-        return self.Ipsi - self.It1 - self.H(psi) ** 2 / self.J(psi)
 
 
 def constants(p: Tastemirov2017Params) -> tuple[float, ...]:
@@ -170,7 +158,8 @@ TASTEMIROV2017 = Model(
     derivatives=derivatives,
     rest_state=rest_state,
     index={"pitch": 0, "pitch_rate": 1, "yaw": 2, "yaw_rate": 3},
-    inertias=lambda p, pitch: (p.J(pitch), p.pitch_inertia(pitch)),
+    # the inertias are the kernel's (kernels/tastemirov2017.py: J(psi) and I_psi - I_t1 - H^2/J), once
+    inertias=lambda p, pitch: (lambda K: (kernel.yaw_inertia(K, pitch), kernel.pitch_inertia(K, pitch)))(constants(p)),
     voltage_limits=lambda p: (p.u_max, p.u_max),
     rest_pitch=lambda p: p.rest_pitch,
     rotors=(("tail_rotor", 5), ("main_rotor", 4)),
