@@ -11,7 +11,7 @@ parameters fitted from the model's values with ``--friction auto`` (on sgn data 
 the fit polished on sgn: solve.polish). Per row: each interval's signed error / half-width (|.| <= 1: it
 holds the truth), converged, adequate; per group, the share of intervals that held and the mean signed
 error (a bias shows as a mean away from 0). tests/test_fit.py recomputes the analytic rows of the first
-five seeds of both truths on sgn data.
+three seeds of both truths on sgn data.
 """
 
 from __future__ import annotations

@@ -28,6 +28,55 @@ M = "smpid_mujoco/"
 # (file, line as written, line broken, what the break means, tests tried first)
 MUTANTS = [
     (
+        M + "campaign/tune.py",
+        'return min(evaluations, key=lambda e: e["objective"])["values"]',
+        'return min(evaluations, key=lambda e: -e["success"])["values"]',
+        "tune: the best by success alone, no cost tie-break",
+        "test_tune",
+    ),
+    (
+        M + "campaign/report.py",
+        "settling = np.where(np.isnan(settling), math.inf, settling)",
+        "settling = np.where(np.isnan(settling), 0.0, settling)",
+        "campaign: runs that never settle counted as settled at 0 s",
+        "test_campaign",
+    ),
+    (
+        M + "fit/solve.py",
+        "converged = bool(fit.by_tolerance and (",
+        "converged = bool(fit.by_tolerance or (",
+        "fit: converged with either half of its rule",
+        "test_fit",
+    ),
+    (
+        M + "kernels/episode.py",
+        "w_pitch * e_pitch * e_pitch",
+        "w_yaw * e_pitch * e_pitch",
+        "environment: the pitch error weighted by the yaw weight",
+        "test_envs",
+    ),
+    (
+        M + "fit/__init__.py",
+        "        result = polish(problem, result)",
+        "        result = result",
+        "fit: on sgn data the smooth surrogate's optimum, not polished",
+        "test_fit",
+    ),
+    (
+        M + "envs/__init__.py",
+        "e.command(out[2], out[3], (out[0], out[1]))",
+        "e.command(0.0, 0.0, (out[0], out[1]))",
+        "environment: the policy's observer advanced without its commanded accelerations",
+        "test_envs",
+    ),
+    (
+        M + "kernels/reference.py",
+        "speed = min(speed, braking_speed(max_accel, h, abs(e)))",
+        "speed = min(speed, math.sqrt(0.25 * (max_accel * h) ** 2 + 2.0 * max_accel * abs(e)) - 0.5 * max_accel * h)",
+        "reference: the braking bound of a continuous move (it passes the target)",
+        "test_reference",
+    ),
+    (
         M + "summary.py",
         "band = 0.02 * step",
         "band = 0.2 * step",

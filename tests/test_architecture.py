@@ -130,7 +130,7 @@ LAYERS = [
     ("control", ["control", "control.*"]),
     ("engines", ["engines", "engines.*"]),
     ("applications", ["campaign", "campaign.*", "fit", "fit.*", "envs", "envs.*", "compare", "recording",
-                      "recorder_process", "paper", "cli", "__main__"]),
+                      "recorder_process", "paper", "figures", "cli", "__main__"]),
 ]  # fmt: skip
 
 

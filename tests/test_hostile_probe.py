@@ -187,11 +187,14 @@ def test_e19_an_evaluations_file_that_is_a_directory_is_refused(in_tmp):
 
 def test_e26_a_field_missing_from_an_also_campaign_names_it(in_tmp):
     campaign("c.toml")
-    with open("b.toml", "w") as f:
-        f.write('base = "paper"\ncases = 4\nseed = 20\n[set]\nrun.duration = 2.0\nplant.kind = "analytic"\n')
-    code, _, err = run_cli("tune", "c.toml", "--fields", "plant.dac_bits=8:12", "--budget", "80", "--also", "b.toml",
+    with open("b.toml", "w") as f:  # the rotondo2013 model: its parameter set has no Mg
+        f.write('base = "trms-rotor-models"\ncases = 4\nseed = 20\n[set]\nrun.duration = 2.0\n'
+                'plant.kind = "analytic"\nplant.model = "rotondo2013"\n')  # fmt: skip
+    code, _, err = run_cli("tune", "c.toml", "--fields", "params.Mg=0.2:0.4", "--budget", "80", "--also", "b.toml",
                            "--out", "o", "--quiet")  # fmt: skip
-    assert code == 0, err  # paper has the field too
+    assert code == 2
+    one_line_error(err, "--also b.toml: params.Mg: the campaign's scenario has no such field")
+    assert not os.path.exists("o")
     code, _, err = run_cli("tune", "c.toml", "--fields", "controller.yaw.nope=1:2", "--budget", "80", "--out", "p")
     assert code == 2
     one_line_error(err, "--fields: controller.yaw.nope: the campaign's scenario has no such field")
@@ -264,9 +267,12 @@ def test_e21_candidates_that_break_a_rule_fail_and_integer_fields_are_tuned_as_i
 
 
 # ---- E22: a sweep whose engine never starts leaves nothing ----
-def test_e22_a_dask_scheduler_that_is_not_there_leaves_no_campaign_behind(in_tmp):
+def test_e22_a_dask_scheduler_that_is_not_there_leaves_no_campaign_behind(in_tmp, monkeypatch):
     from conftest import free_port
 
+    from smpid_mujoco.campaign import engines
+
+    monkeypatch.setattr(engines, "CONNECT_SECONDS", 2.0)  # a port nothing listens on: no answer, sooner
     campaign("c.toml")
     code, _, err = run_cli("sweep", "c.toml", "--out", "o", "--engine", "dask", "--address",
                            f"tcp://127.0.0.1:{free_port()}", "--quiet")  # fmt: skip

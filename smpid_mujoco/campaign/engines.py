@@ -181,11 +181,12 @@ def check_address(address) -> str:
     return f"{scheme}://{rest}"
 
 
-def connect(address: str, seconds: float = CONNECT_SECONDS):
+def connect(address: str, seconds: float | None = None):
     """A Client of the scheduler at ``address``, or an InputError within ``seconds``: Dask's own timeout
     does not cover a peer that accepts the connection and never answers its handshake (any other TCP
     service), and a peer that answers with something else makes it read garbage (a 3 EiB allocation was
     seen); so the connection is made in a daemon thread, given ``seconds``, and any failure is said."""
+    seconds = CONNECT_SECONDS if seconds is None else seconds  # (read now: a test may shorten the wait)
     import threading
 
     from distributed import Client
