@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import signal
 
 import pytest
@@ -97,3 +98,19 @@ def children(pid: int) -> list[int]:
         except FileNotFoundError:  # a thread that ended meanwhile
             continue
     return kids
+
+
+@contextlib.contextmanager
+def tmpfs(path, size: str, why: str = ""):
+    """A tmpfs of ``size`` mounted at ``path`` (a new directory) for a test, root only, unmounted whatever
+    happens: a real small or read-only disk. Skips the test where no tmpfs can be mounted."""
+    import subprocess
+
+    path.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)], capture_output=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here ({r.stderr.decode().strip()}){why}")
+    try:
+        yield path
+    finally:
+        subprocess.run(["umount", str(path)], check=True)

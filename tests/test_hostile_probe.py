@@ -12,7 +12,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import one_line_error, run_cli
+from conftest import one_line_error, run_cli, tmpfs
 
 import smpid_mujoco as sm
 from smpid_mujoco.errors import InputError
@@ -121,20 +121,13 @@ def test_e04_e05_pooled_draws_that_are_held_out_draws_or_twins_are_refused(in_tm
 
 # ---- E15, E16: a file system that refuses writes ----
 def test_e15_a_finished_campaign_resumed_read_only_is_exit_4_in_one_line(tmp_path):
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(disk)], capture_output=True)
-    if r.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here ({r.stderr.decode().strip()})")
-    try:
+    with tmpfs(tmp_path / "disk", "64m") as disk:  # (worst.rrd of four runs takes a few MB)
         c = campaign(disk / "c.toml")
         assert run_cli("sweep", c, "--out", disk / "o", "--quiet")[0] == 0
         subprocess.run(["mount", "-o", "remount,ro", str(disk)], check=True)
         code, _, err = run_cli("sweep", c, "--out", disk / "o", "--quiet")
         assert code == 4
         one_line_error(err, "Read-only file system")
-    finally:
-        subprocess.run(["umount", str(disk)], check=True)
 
 
 def test_e16_a_full_disk_at_the_evaluations_is_exit_4_and_keeps_them(in_tmp):

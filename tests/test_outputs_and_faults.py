@@ -16,7 +16,7 @@ import threading
 
 import numpy as np
 import pytest
-from conftest import INTERRUPTIBLE, children, one_line_error, run_cli, wait_until
+from conftest import INTERRUPTIBLE, children, one_line_error, run_cli, tmpfs, wait_until
 
 from smpid_mujoco.trajectory import Trajectory
 
@@ -158,16 +158,9 @@ def test_a_write_that_fails_midway_leaves_the_old_file_and_no_temporary(in_tmp, 
 
 @pytest.fixture
 def tiny_disk(tmp_path):
-    """A 256 KiB tmpfs mounted for the test (root only; unmounted whatever happens): a real full disk."""
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(disk)], capture_output=True)
-    if r.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here ({r.stderr.decode().strip()}); the RLIMIT_FSIZE test stands in")
-    try:
+    """A 256 KiB tmpfs mounted for the test (conftest.tmpfs): a real full disk."""
+    with tmpfs(tmp_path / "disk", "256k", "; the RLIMIT_FSIZE test stands in") as disk:
         yield disk
-    finally:
-        subprocess.run(["umount", str(disk)], check=True)
 
 
 @pytest.mark.parametrize("option, name", [("--out", "run.npz"), ("--rrd", "run.rrd")])
