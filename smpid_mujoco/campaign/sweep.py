@@ -55,7 +55,7 @@ def versions() -> dict:
             "numpy": numpy.__version__}  # fmt: skip
 
 
-def _resolved(campaign: Campaign) -> dict:
+def resolved(campaign: Campaign) -> dict:
     """Everything that decides the campaign's runs (module docstring), as TOML-able data."""
     from ..config import to_dict
     from ..scenarios import load
@@ -97,9 +97,9 @@ class Store:
         except OSError as exc:
             raise InputError("--out", f"cannot make {self.shards}: {exc.strerror}") from None
         self._lock = _lock(out)
-        resolved = _resolved(campaign)
-        self.key = campaign_key(resolved)
-        resolved["key"] = self.key
+        content = resolved(campaign)  # campaign.toml: what decides the runs, and its key
+        self.key = campaign_key(content)
+        content["key"] = self.key
         record = out / "campaign.toml"
         if record.exists():
             try:
@@ -113,8 +113,8 @@ class Store:
                     f"{out} holds the shards of another campaign (or of another base scenario or other versions; see "
                     "its campaign.toml); give another directory, or remove it to start over",
                 )
-            if record.read_text() != dict_to_toml(resolved):  # the same runs, another report (NOT_KEYED)
-                Output(record, "--out").write_text(dict_to_toml(resolved))
+            if record.read_text() != dict_to_toml(content):  # the same runs, another report (NOT_KEYED)
+                Output(record, "--out").write_text(dict_to_toml(content))
         else:
             self._made.append(record)
             foreign = [p for p in self.shards.glob("shard-*.parquet") if self._key_of(p) not in (None, self.key)]
@@ -124,7 +124,7 @@ class Store:
                     "--out", f"{out} holds {len(foreign)} shard(s) of another campaign (its campaign.toml is gone); "
                     "give another directory, or remove it to start over",
                 )  # fmt: skip
-            Output(record, "--out").write_text(dict_to_toml(resolved))
+            Output(record, "--out").write_text(dict_to_toml(content))
 
         for stale in self.shards.glob(".*.part"):  # a shard half-written when a run was killed (the lock is ours)
             stale.unlink(missing_ok=True)

@@ -222,7 +222,7 @@ def tune(
     every campaign in place of their own (a quick try)."""
     from scipy.optimize import differential_evolution
 
-    from .sweep import versions
+    from .sweep import resolved, versions
 
     budget, seed = _whole(budget, "--budget"), _whole(seed, "--seed")
     held_out_seed = _whole(held_out_seed, "--held-out-seed", none=True)
@@ -246,7 +246,7 @@ def tune(
         text = ",".join(f"{f.name}={f.low!r}:{f.high!r}" for f in fields)
         parse_fields(text, other, option=f"--also {named if isinstance(named, str) else other.name}")
     pooled = [campaign, *others]
-    records = [_record(c) for c in pooled]
+    records = [resolved(c) for c in pooled]  # what decides each one's runs: twins are the same campaign
     for i, a in enumerate(records):
         for j in range(i):
             if a == records[j]:
@@ -302,15 +302,6 @@ def tune(
     finally:
         for r in reserved.values():
             r.discard()
-
-
-def _record(c: Campaign) -> dict:
-    """What decides a campaign's runs: its layers and its base scenario's every field."""
-    from ..config import to_dict
-    from ..scenarios import load
-
-    base = c.base if isinstance(c.base, Scenario) else load(c.base, option="base")
-    return {"campaign": json.loads(json.dumps(c.to_toml_dict(), default=str)), "base_scenario": to_dict(base)}
 
 
 def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation, generations,
