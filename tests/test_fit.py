@@ -64,13 +64,12 @@ SEEDS = 3  # of make fit-coverage's ten
 @pytest.mark.parametrize("truth", ["A", "B"])
 def test_the_intervals_hold_the_truth_about_95_percent_of_the_time(truth):
     """make fit-coverage, reduced: its two truths on sgn-friction data (A: I2 x0.85, B1_yaw x1.3, kc x1.1;
-    B: I2 x1.12, B1_yaw x0.85, kc x1.08 — the probe's, whose intervals held 10 of 15 times with every error
-    on one side before the fit was polished on sgn), its first three noise seeds: the rows recompute to
+    B: I2 x1.12, B1_yaw x0.85, kc x1.08 — a probe's, whose intervals missed often, the errors on one side,
+    before the fit was polished on sgn), its first three noise seeds: the rows recompute to
     the ones results/fit_coverage.md shows; 9 intervals, each should hold its truth with probability 0.95
     — at least 7 of 9 (P(X <= 6) = 0.08 % for Binomial(9, 0.95)), none missing it by more than 3
-    half-widths, the errors not leaning one way (mean signed error within 0.6 half-widths: the unpolished
-    fit's leaned +0.3 to +1.7 on I2 and kc); every fit converged and adequate, its residual at the noise and the
-    noise estimated to within 15 %."""
+    half-widths, the errors not leaning one way (mean signed error within 0.6 half-widths); every fit
+    converged and adequate, its residual at the noise and the noise estimated to within 15 %."""
     import sys
     from pathlib import Path
 

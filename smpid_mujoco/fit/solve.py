@@ -225,8 +225,8 @@ def polish(exact: Problem, surrogate: Fit) -> Fit:
     R. B. Schnabel, "Numerical Methods for Unconstrained Optimization and Nonlinear Equations", SIAM 1996,
     sec. 6.3 and 10.2). The surrogate's finite differences are what the sgn law denies a solver (its
     residual jumps with theta); its optimum is not the declared model's (the smooth law is a model error
-    the intervals do not carry: on sgn-friction data they held the truth 10 of 15 times, every error on
-    one side). The residual here is the declared model's, so the optimum and the intervals s^2 (J^T J)^-1
+    the intervals do not carry: on sgn-friction data they missed the truth more often than 5 %, the
+    errors on one side). The residual here is the declared model's, so the optimum and the intervals s^2 (J^T J)^-1
     are that model's. Polished when a step is below POLISH_TOLERANCE of every half-width or no step of
     POLISH_HALVINGS halvings lowers the cost (at a jump of the residual: nothing nearer to find); still
     moving after POLISH_STEPS steps, it is not converged."""
