@@ -9,6 +9,7 @@ The Python API (the command line is a thin layer over it)::
     table = sm.metrics(trajectory)                # {"yaw": {...}, "pitch": {...}}
     model = sm.compile_model(scenario.params)     # the mujoco.MjModel of the TRMS
     result = sm.sweep("campaign.toml", "out/")    # a campaign: cases.parquet, summary.md, ... in out/
+    lin = sm.linearize("paper-rotor")             # python-control StateSpace: lin.continuous, lin.discrete
 
 Bad input raises :class:`InputError` naming the field; a diverging run returns its
 rows with ``trajectory.diverged`` saying when and why. Loading a scenario and
@@ -42,6 +43,9 @@ _API = {
     "TRMSParams": ("params", "TRMSParams"),
     "sweep": ("campaign", "sweep"),
     "load_campaign": ("campaign", "load_campaign"),
+    "linearize": ("linearization", "linearize"),
+    "Controller": ("control.interface", "Controller"),
+    "KernelController": ("control.interface", "KernelController"),
 }
 
 __all__ = ["__version__", *_API]

@@ -24,14 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from . import __version__, registry
 from .config import override, parse_assignment
 from .engines.loop import make_plant, simulate, validate
 from .errors import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_OUTPUT_FAILED, InputError, Interrupted, OutputError
 from .inputs import read_inputs
 from .outputs import Output, check_distinct, json_safe, remove_temporaries
 from .scenarios import builtin_names, load, shown_toml
-from .schema import ACTUATIONS, CONTROLLERS, MODEL_NAMES, PLANTS
+from .schema import ACTUATIONS, MODEL_NAMES, PLANTS
 from .summary import format_table, summary
 
 PROG = "smpid-mujoco"
@@ -89,8 +89,9 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_options(s)
     s.add_argument(
         "--controller",
-        choices=CONTROLLERS,
-        help="the paper's law (smpid, the default) or a baseline on the same scenario",
+        metavar="NAME|module:Class",
+        help=f"the controller: {', '.join(registry.CONTROLLERS)} (smpid, the paper's law, is the default), another "
+        "package's registered one, or a class of your own as module:Class (docs/controllers.md)",
     )
     s.add_argument(
         "--inputs",

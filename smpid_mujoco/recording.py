@@ -46,6 +46,7 @@ from .outputs import Output
 from .params import TRMSParams
 from .rotor import moment_curve
 from .sinks import check_sinks, serve_url
+from .trajectory import column_names
 
 THRUST_ARROW_SCALE = 0.1  # m of arrow per N of thrust
 POSE_RATE = 100.0  # Hz: the 3D machine's poses and thrust arrows are logged at least this often (a viewer's rate)
@@ -454,6 +455,9 @@ class RerunRecorder:
         self.plant_info = plant.describe()
         self.columns = columns
         self.plots = all_plots(plant.internal_names, conditions_of(scenario))
+        # the controller's own signals (control/interface.py: the columns it declares beyond the law's)
+        usual = set(column_names(plant.internal_names))
+        self.plots += [Plot(f"controller/{c}", (c,), (c,), (_TEAL,)) for c in columns if c not in usual]
         self.pose_stride = pose_stride(scenario.run.control_period)
         # the plant's own MuJoCo model when it has one, else the same file compiled from the parameters
         model = getattr(plant, "model", None)

@@ -24,6 +24,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from . import registry
 from .config import deep_update, from_dict, merge, parse_assignment, to_dict
 from .errors import InputError
 from .resources import scenario_files
@@ -153,9 +154,15 @@ def _files_beside(data: dict, folder: Path) -> dict:
     return data
 
 
-def load(spec: str, overrides: list[dict] = (), *, option: str = "--scenario") -> Scenario:
-    """A built-in name or a TOML file path, with ``--set`` overrides (nested dicts) applied in order."""
-    return from_dict(Scenario, scenario_data(spec, overrides, option=option))
+def load(spec: str, overrides: list[dict] = (), *, option: str = "--scenario", strict: bool = True) -> Scenario:
+    """A built-in name or a TOML file path, with ``--set`` overrides (nested dicts) applied in order; an
+    override of a [controller] field the selected controller does not read is refused (it would change
+    nothing: registry.check_read), unless ``strict`` is False (one set of overrides for several
+    controllers, each taking what it reads)."""
+    scenario = from_dict(Scenario, scenario_data(spec, overrides, option=option))
+    for o in overrides if strict else ():
+        registry.check_read(scenario.controller.kind, registry.dotted_names(o))
+    return scenario
 
 
 def scenario_data(spec: str, overrides: list[dict] = (), *, option: str = "--scenario") -> dict:

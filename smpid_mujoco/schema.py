@@ -24,19 +24,18 @@ import typing
 from dataclasses import dataclass
 from typing import Literal
 
+from . import registry
 from .config import setting
 from .errors import InputError
 from .params import TRMSParams
-from .trms.rotondo2013 import Rotondo2013Params
-from .trms.tastemirov2017 import Tastemirov2017Params
+from .trms import MODELS
 
 PlantKind = Literal["mujoco", "rigid", "analytic", "second-order"]
-# the TRMS models of smpid_mujoco.trms (a test pins the registry to these names)
-ModelName = Literal["standard", "rotondo2013", "tastemirov2017"]
+# the TRMS models: smpid_mujoco.trms.MODELS, the models' registry (a new model: its files and one line there)
+ModelName = Literal[tuple(MODELS)]
 Actuation = Literal["torque", "rotor"]
 Friction = Literal["sign", "smooth", "none"]
 Integrator = Literal["RK4", "implicitfast", "implicit", "Euler"]
-ControllerKind = Literal["smpid", "fixed-gains", "smc", "boundary-layer", "pid"]
 UpdateSign = Literal["lyapunov", "printed"]
 LmMode = Literal["constant", "eq23"]
 RateEstimator = Literal["exact", "difference", "filtered", "levant", "kalman", "eso"]
@@ -60,7 +59,8 @@ MODEL_NAMES: tuple[str, ...] = typing.get_args(ModelName)
 ACTUATIONS: tuple[str, ...] = typing.get_args(Actuation)
 FRICTIONS: tuple[str, ...] = typing.get_args(Friction)
 INTEGRATORS: tuple[str, ...] = typing.get_args(Integrator)
-CONTROLLERS: tuple[str, ...] = typing.get_args(ControllerKind)
+# the paper's law and its baselines (registry.names(): every controller, the field's standard ones too)
+CONTROLLERS: tuple[str, ...] = ("smpid", "fixed-gains", "smc", "boundary-layer", "pid")
 
 # the unit of a plant's inputs u_tail, u_main, per actuation (the second-order plant takes accelerations)
 INPUT_UNITS: dict[str, str] = {"torque": "N*m", "rotor": "V"}
@@ -210,7 +210,7 @@ class AxisControllerConfig:
 
 # the parameter set of each TRMS model, by name: [params] and [controller.model.params] are of the class the
 # model names (config.merge)
-MODEL_PARAMS = {"standard": TRMSParams, "rotondo2013": Rotondo2013Params, "tastemirov2017": Tastemirov2017Params}
+MODEL_PARAMS = {name: model.params_class for name, model in MODELS.items()}
 
 
 @dataclass(frozen=True)
@@ -224,16 +224,21 @@ class ControllerModelConfig:
     when the names differ). A campaign fixes it from its base and [set] before any draw."""
 
     name: ModelName = setting("standard", doc="the TRMS model the controller uses; not given: the plant's")
-    params: TRMSParams | Rotondo2013Params | Tastemirov2017Params = TRMSParams()
+    params: object = TRMSParams()  # the class of the model ``name`` names (MODEL_PARAMS)
 
     __variants__ = {"params": ("", "name", MODEL_PARAMS)}
 
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    kind: ControllerKind = setting(
-        "smpid", doc="the paper's law (smpid) or a baseline: fixed-gains, smc, boundary-layer, pid"
+    kind: str = setting(
+        "smpid",
+        doc="the controller: a registered name (the paper's law smpid; fixed-gains, smc, boundary-layer, pid, lqi, "
+        'super-twisting, mpc; smpid_mujoco.registry) or "package.module:Name" (docs/controllers.md)',
+        max_length=300,
     )
+    # the selected controller's own settings: the fields of its Options dataclass (registry.OPTIONS)
+    options: object = None
     gravity_feedforward: bool = setting(
         False, doc="add the model's gravity moment (standard: Mg*sin(pitch)) to the pitch command"
     )
@@ -261,6 +266,12 @@ class ControllerConfig:
     yaw: AxisControllerConfig = AxisControllerConfig()
     pitch: AxisControllerConfig = AxisControllerConfig()
     model: ControllerModelConfig = ControllerModelConfig()
+
+    __variants__ = {"options": ("", "kind", registry.OPTIONS)}
+
+    def __post_init__(self):
+        if self.options is None:  # ControllerConfig(): the selected controller's default options
+            object.__setattr__(self, "options", registry.OPTIONS[self.kind]())
 
 
 ANGLE = 100.0  # rad, bound of every angle setting
@@ -473,7 +484,7 @@ class Scenario:
     run: RunConfig = RunConfig()
     plant: PlantConfig = PlantConfig()
     # the parameter set of the model that plant.model names
-    params: TRMSParams | Rotondo2013Params | Tastemirov2017Params = TRMSParams()
+    params: object = TRMSParams()
     second_order: SecondOrderConfig = SecondOrderConfig()
     rigid: RigidTerms = RigidTerms()
     initial: InitialState = InitialState()

@@ -93,15 +93,21 @@ INTERNAL_UNITS: dict[str, str] = {
 }
 
 
-def column_names(internal_names: tuple[str, ...], *, conditions: bool = True) -> tuple[str, ...]:
-    """Every column of a run's rows, in order (without the condition columns: what the ideal loop packs)."""
+def column_names(
+    internal_names: tuple[str, ...], *, conditions: bool = True, signals: tuple[tuple[str, str], ...] = ()
+) -> tuple[str, ...]:
+    """Every column of a run's rows, in order (without the condition columns: what the ideal loop packs);
+    ``signals``: a controller's own columns (control.interface.extra_signals), after the policy's."""
     cond = CONDITION_COLUMNS if conditions else ()
-    return tuple(n for n, _ in STATE_COLUMNS + POLICY_COLUMNS + cond) + tuple(internal_names)
+    return tuple(n for n, _ in STATE_COLUMNS + POLICY_COLUMNS + tuple(signals) + cond) + tuple(internal_names)
 
 
-def column_units(input_unit: str, internal_names: tuple[str, ...]) -> dict[str, str]:
+def column_units(
+    input_unit: str, internal_names: tuple[str, ...], signals: tuple[tuple[str, str], ...] = ()
+) -> dict[str, str]:
     units = {n: (input_unit if u == INPUT_UNIT else u) for n, u in STATE_COLUMNS + POLICY_COLUMNS + CONDITION_COLUMNS}
     units.update({n: INTERNAL_UNITS[n] for n in internal_names})
+    units.update(dict(signals))
     return units
 
 

@@ -125,7 +125,8 @@ def test_each_formula_has_one_home_every_engine_calls(tmp_path, formula):
 LAYERS = [
     ("foundation", ["__init__", "errors", "config", "resources", "inputs", "outputs", "sinks", "rows"]),
     ("kernels", ["kernels", "kernels.*"]),
-    ("models", ["params", "trms", "trms.*", "rotor", "schema", "scenarios", "trajectory", "summary", "divergence"]),
+    ("models", ["params", "trms", "trms.*", "rotor", "registry", "linearization", "schema", "scenarios",
+                "trajectory", "summary", "divergence"]),
     ("plants", ["model", "plants", "plants.*"]),
     ("control", ["control", "control.*"]),
     ("engines", ["engines", "engines.*"]),

@@ -82,7 +82,7 @@ def lanes(actuation: str, option: dict, n: int = 6, kind: str = "analytic") -> l
             "reference": {"yaw": {"setpoint": rng.uniform(-0.5, 0.5)}},
             "controller": {"kind": KINDS[i % len(KINDS)], "pitch": {"lam": 30.0 * (1 + 0.5 * rng.uniform(-1, 1))}},
         }
-        out.append(load("paper", [lane, option]))
+        out.append(load("paper", [lane, option], strict=False))  # (each kind takes what it reads)
     return out
 
 

@@ -2,7 +2,8 @@
 order, in a fresh directory per page (so a line may use what an earlier one made, as a reader's would),
 reduced where slow — runs of at most 0.3 s (a replay: as long as its file), excitations of 4 s,
 campaigns of 2 cases, tunings of 144 runs, fits of two iterations — and each ends with exit 0 (or 3
-where its line says the run fails), no traceback. Not run here: ``make`` targets (the Makefile must have
+where its line says the run fails, 2 where it says it is refused), no traceback; a page's example files
+(docs/examples/) are saved beside them, as its reader would. Not run here: ``make`` targets (the Makefile must have
 each: checked), ``pip install`` lines, and the live viewers (``--serve``, ``--connect``, ``--spawn``:
 tests/test_recording.py runs them against a real receiver)"""
 
@@ -21,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 LIVE = ("--serve", "--connect", "--spawn")
 FAILS = re.compile(r"\bfails\b|exit 3")  # a line whose comment says its run fails (exit 3)
+REFUSED = re.compile(r"exit 2")  # a line whose comment says it is refused (bad input: exit 2, one line)
 
 
 def shell_blocks(page: Path) -> list[str]:
@@ -103,10 +105,12 @@ def test_every_command_line_of_the_page_runs_as_printed(tmp_path, page, commands
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
     env.pop("DISPLAY", None)
     (tmp_path / "results").mkdir()
+    for example in (ROOT / "docs" / "examples").glob("*.py"):  # a page's example, saved as its reader would
+        (tmp_path / example.name).write_text(example.read_text())
     for command in commands:
         line = reduced(command)
         r = subprocess.run(["bash", "-c", line], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
-        allowed = (0, 3) if FAILS.search(command) else (0,)
+        allowed = (2,) if REFUSED.search(command) else (0, 3) if FAILS.search(command) else (0,)
         assert r.returncode in allowed, f"{page.name}: {line}\n{r.stderr[-2000:]}"
         assert "Traceback" not in r.stderr, f"{page.name}: {line}\n{r.stderr[-2000:]}"
 

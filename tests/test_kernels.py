@@ -296,16 +296,16 @@ def test_the_control_step_compiled_is_the_plain_one_bit_for_bit():
         line = np.array(rng.normal(0, 1, 2 * delay))
         line_copy = line.copy()
         disturbance = (0.01, 0.5, 0.02, 3.0, -0.01, 0.2, 0.0, 1.0, float(n % 2))
+        state = tuple(tuple(float(v) for v in rng.normal(0, 1, 6)) + (0.0,) * 4 for _ in range(2))
         args = (
-            rows[n], rows[-n - 1], tuple(float(v) for v in rng.normal(0, 1, 6)),
-            tuple(float(v) for v in rng.normal(0, 1, 6)), (0.1, 0.0, 0.0), (-0.2, 0.1, 0.0), bool(n % 3),
+            (rows[n], rows[-n - 1]), state, (0.1, 0.0, 0.0), (-0.2, 0.1, 0.0), bool(n % 3),
             sensors, (1e-3, -2e-3), (0.0, 0.0, 0.0), (0.1, 0.2, 0.3), code * (n % 5 == 0), np.array(K),
             (0.02, 0.06, 1.0, 1.0, 0.0), (0.0,) * 6, R, (0.1, 0.2, 0.0, 0.0), 1e-3, delay, line, 0, disturbance,
             0.6, (0.3, -0.1), tuple(float(v) for v in rng.normal(0, 0.3, 4)),
             (0.01 * (n % 2), 0.02 * (n % 2), 2.5, 2.0, 0.1 * (n % 3 == 1)),  # the DAC, the dead zone
         )  # fmt: skip
         a = step.control(*args)
-        b = control(*args[:19], line_copy, *args[20:])
+        b = control(*args[:17], line_copy, *args[18:])
         assert a == b, n
         assert np.array_equal(line, line_copy)
 

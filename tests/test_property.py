@@ -30,8 +30,9 @@ def numeric_fields(cls=Scenario, prefix="", model="standard"):
     out = []
     for f in dataclasses.fields(cls):
         path, hint = f"{prefix}{f.name}", hints[f.name]
-        if f.name in variants:
-            hint = variants[f.name][2][model]
+        if f.name in variants:  # the model's parameter set; the paper's law's options (it has none)
+            selector, classes = variants[f.name][1], variants[f.name][2]
+            hint = classes["smpid" if selector == "kind" else model]
         if dataclasses.is_dataclass(hint):
             out += numeric_fields(hint, f"{path}.", model)
         elif hint in (float, int):

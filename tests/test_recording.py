@@ -6,6 +6,7 @@ import subprocess
 import sys
 import tomllib
 from collections import defaultdict
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -327,3 +328,18 @@ def test_an_analytic_run_whose_inertias_no_rigid_body_has_is_still_drawn(tmp_pat
     r = cli("simulate", "--plant", "analytic", *inertias, "--duration", "0.2", "--rrd", str(tmp_path / "a.rrd"))
     assert r.returncode == 0, r.stderr
     assert "/trms/tower/yaw_link/beam" in read(tmp_path / "a.rrd")
+
+
+def test_a_controllers_own_signals_are_traces_of_the_recording(tmp_path):
+    """A user's controller (docs/examples/pd_gravity.py, by "module:Class") declares gravity_term: the
+    recording draws it under controller/, one scalar per step, equal to the npz column."""
+    import shutil
+
+    shutil.copy(Path(__file__).resolve().parents[1] / "docs" / "examples" / "pd_gravity.py", tmp_path)
+    r = cli("simulate", "--controller", "pd_gravity:PDGravity", "--plant", "analytic", "--duration", "0.5", "--rrd",
+            str(tmp_path / "pd.rrd"), "--out", str(tmp_path / "pd.npz"), cwd=tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    tr, ents = Trajectory.load_npz(tmp_path / "pd.npz"), read(tmp_path / "pd.rrd")
+    steps, got = column(ents["/controller/gravity_term"]["rows"], "Scalars:scalars")
+    assert np.array_equal(steps, np.arange(len(tr)))
+    assert np.array_equal(np.array(got).ravel(), tr["gravity_term"]) and tr["gravity_term"][0] > 1.0

@@ -225,6 +225,32 @@ def batch(campaign: Campaign, shards: list[int], progress: Callable[[int], None]
 TASK_LANES = 16
 
 
+def not_lanes(campaign: Campaign) -> str | None:
+    """Why some of the campaign's runs cannot be lanes because of the controller they select (one line), or
+    None: the lanes take the paper's law, its variants, the PID and any kernel-form controller that
+    commands accelerations (engines/batch.py: kernel_controller; on MuJoCo the law's family only); any other
+    controller runs serially."""
+    from ..engines.batch import kernel_controller
+    from ..schema import CONTROLLERS
+
+    kinds = {campaign.fixed.get("controller.kind"), *campaign.grid.get("controller.kind", ())}
+    choice = campaign.vary.get("controller.kind")
+    kinds |= set(choice.args) if choice is not None and choice.kind == "choice" else set()
+    kinds -= {None}
+    try:
+        first = campaign.scenario(0, 0)[0]
+    except InputError:
+        return None
+    kinds = kinds or {first.controller.kind}
+    serial = sorted(k for k in kinds if k not in CONTROLLERS and kernel_controller(k) is None)
+    if serial:
+        return (f"controller.kind = {', '.join(serial)} is not a lane (an ordinary class, or one that commands "
+                "voltages): its runs go one by one on the process pool")  # fmt: skip
+    if first.plant.kind == "mujoco" and any(k not in CONTROLLERS for k in kinds):
+        return "a kernel-form controller's MuJoCo runs are not lanes yet: they go one by one on the process pool"
+    return None
+
+
 def default_engine(campaign: Campaign) -> str:
     """The fastest engine for ``campaign``: ``batch`` where numba compiles the lanes and the campaign's
     runs are lanes (each grid value and each choice probed at case 0, as spec.check does), else ``local``.

@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import config
+from .. import config, registry
 from ..config import merge, nested, to_dict
 from ..errors import InputError
 from ..scenarios import builtin_names, read_toml, scenario_data
@@ -390,13 +390,33 @@ def check(campaign: Campaign) -> None:
                     )
                 )
     drawn = "run.duration" in campaign.vary  # then each run that ends too soon is refused (run.run_row)
+    kinds = set()
     for one in probes:
         scenario = _a_valid_case(one, 0)
+        kinds.add(scenario.controller.kind)
         if not drawn and campaign.success.settled_from(scenario.run.duration) > scenario.run.duration:
             raise InputError(
                 "success.settle_by",
                 f"{campaign.success.settle_by:g} s is after the run's end ({scenario.run.duration:g} s)",
             )
+    # [set] is a base shared by the controllers a campaign's runs (or a script's variants) select, as a
+    # scenario file is; what varies must move some run
+    check_controller_fields(kinds, {"grid": campaign.grid, "vary": campaign.vary})
+
+
+def check_controller_fields(kinds: set[str], tables: dict[str, Any]) -> None:
+    """Each [controller] field a campaign grids, draws or tunes is read by one of the controllers its runs
+    select (``kinds``); else its values would make the same runs: InputError naming the table and the field."""
+    for table, names in tables.items():
+        for name in names:
+            errors = []
+            for kind in sorted(kinds):
+                try:
+                    registry.check_read(kind, [name], table)
+                except InputError as exc:
+                    errors.append(exc)
+            if errors and len(errors) == len(kinds):
+                raise errors[0]
 
 
 PROBE_CASES = 20  # cases tried before a grid point's error counts as the campaign's, not one draw's

@@ -213,9 +213,12 @@ def sweep(
         campaign = load_campaign(campaign)
     campaign = with_cases(campaign, cases)
     if engine_name is None:  # the fastest engine that takes the campaign's runs
-        from .engines import default_engine
+        from .engines import default_engine, not_lanes
 
         engine_name = default_engine(campaign)
+        reason = not_lanes(campaign)
+        if reason and not quiet:  # said before it starts, never a silent fallback
+            print(f"smpid-mujoco: {reason}", file=sys.stderr)
     run_engine = engine(engine_name)
     if address is not None and engine_name != "dask":
         raise InputError("--address", "is for --engine dask")

@@ -35,6 +35,7 @@ import dataclasses
 import json
 import math
 import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,7 +48,7 @@ from ..scenarios import controller_model, scenario_data
 from ..schema import Scenario
 from .report import rate_text
 from .run import run_rows
-from .spec import Campaign, input_files, load_campaign, with_cases
+from .spec import Campaign, check_controller_fields, input_files, load_campaign, with_cases
 
 # the fields' defaults without bounds: a decade either side of the base value (a positive number)
 DECADE = 10.0
@@ -135,6 +136,10 @@ def parse_fields(text: str, campaign: Campaign, option: str = "--fields") -> lis
         raise InputError(option, "name at least one field, e.g. controller.yaw.lam=1:50")
     if len({f.name for f in fields}) != len(fields):
         raise InputError(option, "a field is named twice")
+    kinds = {base["controller"]["kind"], *campaign.grid.get("controller.kind", ())}
+    choice = campaign.vary.get("controller.kind")
+    kinds |= set(choice.args) if choice is not None else set()
+    check_controller_fields(kinds, {option: [f.name for f in fields]})  # a field no controller reads: refused
     return fields
 
 
@@ -252,6 +257,11 @@ def tune(
             if a == records[j]:
                 raise InputError("--also", f"campaign {pooled[i].name} is campaign {pooled[j].name} again: its runs "
                                  "would be pooled twice")  # fmt: skip
+    from .engines import not_lanes
+
+    reason = next((r for r in map(not_lanes, pooled) if r), None)
+    if reason and not quiet:  # said before it starts, never a silent fallback
+        print(f"smpid-mujoco: {reason.replace('on the process pool', 'in this process')}", file=sys.stderr)
     runs = sum(c.runs for c in pooled)
     d = len(fields)
     per_generation = max(5, 3 * d)  # candidates per generation

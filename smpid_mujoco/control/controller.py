@@ -40,10 +40,11 @@ boundary layer, a conventional pole-placement :class:`PID`) share this interface
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields, replace
 
 from ..kernels import law
 from ..schema import CONTROLLERS, AxisControllerConfig
+from .interface import LAW_SIGNALS, Controller
 
 __all__ = ["CONTROLLERS", "PID", "AxisControllerConfig", "SlidingModePID", "make_axis_controller"]
 
@@ -176,3 +177,79 @@ def make_axis_controller(kind: str, config: AxisControllerConfig, dt: float):
     if kind == "pid":
         return PID(config, dt)
     raise ValueError(f"controller must be one of {CONTROLLERS}, not {kind!r}")
+
+
+# ---- the family as controllers of the interface (smpid_mujoco.registry's built-ins) ----
+
+_AXIS = tuple(f.name for f in fields(AxisControllerConfig))
+_PID_ONLY = ("pid_bandwidth", "pid_plant_damping")
+_ADAPTING = ("gamma_p", "gamma_d", "gamma_i", "update_sign", "dead_zone", "sigma", "projection", "adaptation")
+
+
+def _both(names) -> tuple[str, ...]:
+    names = tuple(names)
+    return tuple(f"{axis}.{n}" for axis in ("yaw", "pitch") for n in names)
+
+
+class _LawOnBothAxes(Controller):
+    """One axis controller of :func:`make_axis_controller` per axis (yaw: the tail motor, pitch: the main),
+    each from its axis table ([controller.yaw], [controller.pitch]); its traces are the law's columns."""
+
+    variant = "smpid"
+    signals = LAW_SIGNALS
+
+    def __init__(self, options, context):
+        super().__init__(options, context)
+        c, dt = context.controller, context.dt
+        self.yaw = make_axis_controller(self.variant, c.yaw, dt)
+        self.pitch = make_axis_controller(self.variant, c.pitch, dt)
+
+    def reset(self) -> None:
+        self.yaw.reset()
+        self.pitch.reset()
+
+    def output(self, t, y, r, d):
+        return (self.yaw.output(r[0], r[1], r[2], y[0], y[2], d[0]),
+                self.pitch.output(r[3], r[4], r[5], y[1], y[3], d[1]))  # fmt: skip
+
+    def update(self, saturated_tail, saturated_main):
+        self.yaw.update(saturated_tail)
+        self.pitch.update(saturated_main)
+
+    def traces(self):
+        cy, cp = self.yaw, self.pitch
+        return (cy.s, cp.s, cy.kp, cy.kd, cy.ki, cp.kp, cp.kd, cp.ki, cy.E, cp.E, cy.lm, cp.lm)  # LAW_SIGNALS
+
+
+class SMPID(_LawOnBothAxes):
+    """The paper's sliding-mode self-tuning PID with every option as configured (module docstring)."""
+
+    reads = _both(n for n in _AXIS if n not in _PID_ONLY)
+
+
+class FixedGains(_LawOnBothAxes):
+    """The law with adaptation off: the gains stay at kp0, kd0, ki0."""
+
+    variant = "fixed-gains"
+    reads = _both(n for n in _AXIS if n not in _PID_ONLY + _ADAPTING)
+
+
+class ClassicSMC(_LawOnBothAxes):
+    """Classic sliding mode: the law without its PID part (no u_PID, nothing adapts)."""
+
+    variant = "smc"
+    reads = _both(n for n in _AXIS if n not in _PID_ONLY + _ADAPTING + ("kp0", "kd0", "ki0"))
+
+
+class BoundaryLayer(_LawOnBothAxes):
+    """The law with sat(s/phi) for sgn(s), no adaptation inside the layer."""
+
+    variant = "boundary-layer"
+    reads = SMPID.reads
+
+
+class PoleplacementPID(_LawOnBothAxes):
+    """The conventional PID baseline tuned by pole placement (:class:`PID`)."""
+
+    variant = "pid"
+    reads = _both(_PID_ONLY + ("conditional_integration", "disturbance_feedforward"))

@@ -76,7 +76,16 @@ def batchable(scenario: Scenario, kernel: str = "auto") -> bool:
     kernel is the same functions)."""
     _kernel(kernel)
     p, c = scenario.plant, scenario.controller
-    return p.kind == "analytic" and c.kind in (*_LAW_KINDS, "pid")
+    return p.kind == "analytic" and (c.kind in (*_LAW_KINDS, "pid") or kernel_controller(c.kind) is not None)
+
+
+def kernel_controller(kind: str) -> type | None:
+    """The class of ``kind`` where it is a KernelController that commands accelerations (its lanes:
+    batch_kernel.lanes_for), else None (the law's family has its own rows; the others are no lanes)."""
+    from ..registry import load
+
+    cls = load(kind)
+    return cls if getattr(cls, "kernel", False) and cls.commands == "acceleration" else None
 
 
 def _references(scenarios: list[Scenario], plants, dt: float) -> tuple:
@@ -158,8 +167,9 @@ def condition_row(s: Scenario, sensors, disturbance, noise: np.ndarray, dist: np
 
 def shape(scenario: Scenario) -> tuple:
     """What the lanes of one batch share."""
-    p, run = scenario.plant, scenario.run
-    return (run.n_steps, run.control_period, run.physics_step, p.actuation, p.friction, p.friction_velocity)
+    p, run, kind = scenario.plant, scenario.run, scenario.controller.kind
+    law = kind if kind not in (*_LAW_KINDS, "pid") else "law"  # another controller: lanes of its own
+    return (run.n_steps, run.control_period, run.physics_step, p.actuation, p.friction, p.friction_velocity, law)
 
 
 def _law_table(controllers: list[SlidingModePID]) -> np.ndarray:
@@ -207,13 +217,18 @@ def run_batch(scenarios: list[Scenario], *, kernel: str = "auto") -> list[Trajec
         return []
     compiled = _kernel(kernel)
     first, plants, policies = _lanes_of(scenarios, lambda s: batchable(s, kernel), "run_batch")
-    n_steps, dt, h, actuation, friction, vs = first
+    n_steps, dt, h, actuation, friction, vs, _ = first
     par = {k: np.array([getattr(s.params, k, 0.0) for s in scenarios], dtype=float) for k in _PARAMS}
     references = _references(scenarios, plants, dt)
     max_angle = np.array([s.run.max_abs_angle for s in scenarios])
     max_rate = np.array([s.run.max_abs_rate for s in scenarios])
     k = substeps(dt, h)
     run = lanes if compiled else python_lanes
+    user = kernel_controller(scenarios[0].controller.kind)
+    if user is not None:  # a kernel-form controller's own lanes: the same loop with its functions
+        from .batch_kernel import lanes_for
+
+        run = lanes_for(user, len(policies[0].controller.c), compiled)
     return _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k)
 
 
@@ -244,17 +259,22 @@ def _identified(policies, plants) -> tuple:
 
 def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max_rate, first, k):
     """run_batch through batch_kernel's loop ``run`` (compiled or not): the lanes as trajectories."""
-    n_steps, dt, h, actuation, friction, vs = first
+    n_steps, dt, h, actuation, friction, vs, _ = first
     rotor = actuation == "rotor"
     n = len(scenarios)
     P = np.column_stack([par[name] for name in _PARAMS])
-    law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
+    names = _kept(policies[0].controller)
+    if hasattr(policies[0].controller, "c"):  # a kernel-form controller: its constants' rows (lane, len(c))
+        law = np.array([p.controller.c for p in policies], dtype=float).reshape(n, -1)
+    else:
+        law = np.stack([_law_table([p.controller.yaw for p in policies]),
+                        _law_table([p.controller.pitch for p in policies])])  # fmt: skip
     x0 = np.array([(0.0,) * 7 if isinstance(plant, ModelPlant) else plant.state for plant in plants], dtype=float)
     model, Km, xm0, belief, Kb, mact = _identified(policies, plants)
     ref, ref_table, times, values, held_n, referenced = references
     bounds = np.column_stack([max_angle, max_rate])
     rec = np.empty((n, 8, n_steps))
-    last = np.full((n, 6), np.nan)
+    last = np.full((n, max(len(names), 1)), np.nan)
     rows = np.empty(n, dtype=np.int64)
     status = np.empty(n, dtype=np.int64)
     at = np.zeros((n, 4))
@@ -264,10 +284,19 @@ def _run_lanes(run, scenarios, policies, plants, par, references, max_angle, max
     run(n_steps, dt, h, k, rotor, friction_code, vs, P, law, x0, ref, bounds, rec, last, rows, status, at,
         act, act_state, cond, noise, dist, line, conditioned, ref_table, times, values, held_n, referenced,
         model, Km, xm0, belief, Kb, mact, np.array([plant.pitch_stops for plant in plants]))  # fmt: skip
-    return _lane_trajectories(scenarios, dt, rec, last, rows, status, at)
+    return _lane_trajectories(scenarios, dt, rec, last, rows, status, at, names=names)
 
 
-def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) -> list[Trajectory]:
+GAINS = tuple(f"{g}_{axis}" for axis in AXES for g in ("kp", "kd", "ki"))  # what the law's lanes keep
+
+
+def _kept(controller) -> tuple[str, ...]:
+    """The names of what a lane keeps of its last row: the law's gains, or a kernel-form controller's
+    signals (its traces)."""
+    return tuple(name for name, _ in controller.signals) if hasattr(controller, "c") else GAINS
+
+
+def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None, names=None) -> list[Trajectory]:
     """The compiled kernels' lanes as trajectories: rec (lane, 8, step), last (lane, 6), rows, status
     (1: left its bounds, at the state where; 2: the plant failed; 3: the law's output not finite), as
     batch_kernel writes them.
@@ -292,8 +321,10 @@ def _lane_trajectories(scenarios, dt, rec, last, rows, status, at, serial=None) 
         arrays = {"t": times[:m].copy()}
         for j, c in enumerate(("yaw", "pitch", "u_tail", "u_main", "sat_tail", "sat_main", "yaw_ref", "pitch_ref")):
             arrays[c] = rec[i, j, :m]  # a view: the lane's block of one array
-        for j, g in enumerate(f"{g}_{axis}" for axis in AXES for g in ("kp", "kd", "ki")):
-            arrays[g] = last[i, j : j + 1].copy() if m else np.empty(0)
+        kept = GAINS if names is None else names
+        for g in GAINS + tuple(k for k in kept if k not in GAINS):  # the gains always (NaN: none), then its own
+            j = kept.index(g) if g in kept else None
+            arrays[g] = (last[i, j : j + 1].copy() if j is not None else np.full(1, np.nan)) if m else np.empty(0)
         meta = {"scenario": {"run": {"control_period": dt}}, "diverged": diverged, "mode": "closed-loop"}
         out.append(Trajectory(arrays, meta))
     return out
@@ -306,6 +337,8 @@ def mujoco_batchable(scenario: Scenario, kernel: str = "auto") -> bool:
     :func:`batchable` asks — every controller, friction law, reference and condition."""
     p = scenario.plant
     if p.kind != "mujoco" or p.model != "standard" or scenario.controller.model.name != "standard":
+        return False
+    if scenario.controller.kind not in (*_LAW_KINDS, "pid"):  # another controller's lanes are analytic only yet
         return False
     return batchable(dataclasses.replace(scenario, plant=dataclasses.replace(p, kind="analytic")), kernel)
 
@@ -382,7 +415,7 @@ def run_mujoco_batch(
         return []
     controls = mujoco_controls if _kernel(kernel) else python_mujoco_controls
     first, plants, policies = _lanes_of(scenarios, lambda s: mujoco_batchable(s, kernel), "run_mujoco_batch")
-    n_steps, dt, _, _, _, _ = first
+    n_steps, dt, _, _, _, _, _ = first
     n = len(scenarios)
     sequences = None if inputs is None else ([inputs] * n if isinstance(inputs, InputSequence) else list(inputs))
     u_in = np.zeros((n, 2, 1))
@@ -418,7 +451,8 @@ def run_mujoco_batch(
     # the states the kernel carries: both motors' models, the cross-reaction model's (tau1, lag), the prefilters'
     x0 = REF.index("x0")  # each axis's filter starts at its initial output
     xs = np.column_stack([act_state] + [ref_table[0, :, x0]] * 3 + [ref_table[1, :, x0]] * 3)  # fmt: skip
-    law = np.stack([_law_table([p.yaw for p in policies]), _law_table([p.pitch for p in policies])])
+    law = np.stack([_law_table([p.controller.yaw for p in policies]),
+                    _law_table([p.controller.pitch for p in policies])])  # fmt: skip
     ix = np.array([getattr(layout, name) for name in INDICES], dtype=np.int64)
     rec = np.empty((n, 8, n_steps))
     last = np.full((n, 6), np.nan)

@@ -12,7 +12,7 @@ runs. Without numba, ``lanes`` and ``mujoco_controls`` are the same functions, u
 
 from __future__ import annotations
 
-import math
+import types
 
 # the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
 # the serial controller's, compiled below
@@ -26,11 +26,15 @@ from ..kernels.identified import index as _index
 from ..kernels.identified import rk4 as _model_rk4
 from ..kernels.identified import stopped as _stopped
 from ..kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
+from ..kernels.law import gains as _gains
+from ..kernels.law import start as _start
 from ..kernels.mujoco_inputs import inputs as _inputs
 from ..kernels.reference import sample as _sample
 from ..kernels.standard import rk4 as _rk4
 from ..kernels.standard import torque_inputs as _torque_inputs
 from ..kernels.step import control as _control
+
+_step_control = _control  # the plain function (lanes_for's copies without numba)
 
 try:
     from numba import njit
@@ -81,6 +85,16 @@ def _constants(a):
     )  # fmt: skip
 
 
+def _law_start(law, i):
+    """Lane i's controller: its constants c and its state x at the start (the paper's law on both axes: each
+    axis's row of the law's table, law (axis, lane, LAW); another controller's lanes bind their own)."""
+    cy, cp = _constants(law[0, i]), _constants(law[1, i])
+    return (cy, cp), _start(cy, cp)
+
+
+_law_final = _gains  # what a lane keeps of its last row: the gains it used (another controller: its traces)
+
+
 def _row(a):
     """A lane's row of the actuation table (kernels.actuation.ROW) as a tuple (as _constants)."""
     return (  # one per ROW column
@@ -123,11 +137,9 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         p = P[i]
         pp = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],
               p[15], p[16], p[17], p[18], p[19], p[20])  # fmt: skip
-        cy, cp = _constants(law[0, i]), _constants(law[1, i])
+        c, x_law = _law_start(law, i)  # the controller's constants and its state at the start
         psi, dpsi, phi, dphi, tau1, tau2, mr = x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5], x0[i, 6]
         max_angle, max_rate = bounds[i, 0], bounds[i, 1]
-        y_law = (cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM])  # the law's states (kernels.step.control)
-        p_law = (cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM])
         ry, ry_d, ry_dd = refs[0, i, 0], refs[0, i, 1], refs[0, i, 2]
         rp, rp_d, rp_dd = refs[1, i, 0], refs[1, i, 1], refs[1, i, 2]
         R = _row(act[i])
@@ -159,7 +171,7 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         low, high = stops[i, 0], stops[i, 1]
         rows[i] = n_steps
         status[i] = 0
-        kept = (math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
+        kept = _law_final(c, x_law)  # (replaced at the first row: a lane of no row keeps nothing)
         for step in range(n_steps + 1):
             if code == 0:
                 yaw, pitch, yaw_rate, pitch_rate = phi, psi, dphi, dpsi
@@ -180,12 +192,12 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
                 )
             noise_yp = (noise[i, 0, step], noise[i, 1, step]) if conditioned else (0.0, 0.0)
             dist_yp = (dist[i, 0, step], dist[i, 1, step]) if disturbed else (0.0, 0.0)
-            gains = (y_law[0], y_law[1], y_law[2], p_law[0], p_law[1], p_law[2])  # the gains used in this row
-            out = _control(cy, cp, y_law, p_law, (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp,
-                           y_rs, p_rs, believed, Kbl, m_act, est, R, a_s, dt, delay, delay_line, head, disturbance,
-                           step * dt, dist_yp, (yaw, pitch, yaw_rate, pitch_rate), motors)  # fmt: skip
+            out = _control(c, x_law, (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp, y_rs, p_rs,
+                           believed, Kbl, m_act, est, R, a_s, dt, delay, delay_line, head, disturbance, step * dt,
+                           dist_yp, (yaw, pitch, yaw_rate, pitch_rate), motors)  # fmt: skip
             finite, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch = out[:9]
-            y_law, p_law, y_rs, p_rs, est, a_s, head = out[9:]
+            x_used, x_law, y_rs, p_rs, est, a_s, head = out[9:]
+            used = _law_final(c, x_used)  # what this row used (the gains), kept below once the row is
             if not finite:  # loop._loop's check: the controller's state left the numbers
                 rows[i] = step
                 status[i] = 3
@@ -219,8 +231,10 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
                 rows[i] = step
                 status[i] = 2
                 break
-            kept = gains
-        last[i, 0], last[i, 1], last[i, 2], last[i, 3], last[i, 4], last[i, 5] = kept
+            kept = used
+        if rows[i] > 0:  # (no row: last stays NaN)
+            for j in range(len(kept)):
+                last[i, j] = kept[j]
 
 
 # a MuJoCo lane's bounds and constant references, as mujoco_controls reads them (batch.run_mujoco_batch)
@@ -298,16 +312,14 @@ def _mujoco_controls(
         disturbed = conditioned and c_i[DISTURBED] != 0.0
         dist_yp = (dist[i, 0, step], dist[i, 1, step]) if disturbed else (0.0, 0.0)
         delay = int(c_i[DELAY])
-        y_law = (cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM])
-        p_law = (cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM])
         out = _control(
-            cy, cp, y_law, p_law, (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp,
+            (cy, cp), _start(cy, cp), (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp,
             (rs[0, 0], rs[0, 1], rs[0, 2]), (rs[1, 0], rs[1, 1], rs[1, 2]), 0, none, no_model, no_estimate,
             _row(ext[i]), (x[0], x[1], x[2], x[3]), dt, delay, line[i, : 2 * delay], head[i], disturbance, step * dt,
             dist_yp, (yaw, pitch, yaw_rate, pitch_rate), _motors(c_i),
         )  # fmt: skip
         finite, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch = out[:9]
-        y_law2, p_law2, y_rs, p_rs, _, a_s, hd = out[9:]
+        x_used, x_next, y_rs, p_rs, _, a_s, hd = out[9:]
         if not finite:  # loop._loop's check: the controller's state left the numbers
             rows[i] = step
             status[i] = 3
@@ -319,16 +331,11 @@ def _mujoco_controls(
         x[0], x[1], x[2], x[3] = a_s
         head[i] = hd
         _record(rec[i], step, yaw, pitch, ut, um, sat_tail, sat_main, ry, rp)
-        last[i, 0], last[i, 1], last[i, 2], last[i, 3], last[i, 4], last[i, 5] = (
-            y_law[0],
-            y_law[1],
-            y_law[2],
-            p_law[0],
-            p_law[1],
-            p_law[2],
-        )
-        cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM] = y_law2
-        cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM] = p_law2
+        last[i, 0], last[i, 1], last[i, 2], last[i, 3], last[i, 4], last[i, 5] = _gains((cy, cp), x_used)
+        (cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM]), (cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM]) = (
+            x_next[0][:6],
+            x_next[1][:6],
+        )  # the law's state, kept in its rows between the MuJoCo steps
         _write_inputs(i, rotor, S, ut, um, act, a_main, a_tail, pitch, yaw_rate, pitch_rate, yaw_acc, d_yaw, d_pitch,
                       half, ctrl, qfrc, vy, vp, u_lead, u_lag, u_mth, u_tth, u_mm, u_tm)  # fmt: skip
 
@@ -368,6 +375,66 @@ def _step_row(a):
     )  # fmt: skip
 
 
+def _user_compiled(f, home: str):
+    """``f`` (a controller's static function) compiled, the functions of its own module that it calls
+    compiled with it; without numba, ``f``. Not cached on disk: the lanes compiled around it are copies
+    of this module's functions (the same names and file), which numba's cache would confuse."""
+    f = getattr(f, "__func__", f)
+    if njit is None:
+        return f
+    names = dict(f.__globals__)
+    for name in f.__code__.co_names:
+        callee = names.get(name)
+        if isinstance(callee, types.FunctionType) and callee.__module__ == home and callee is not f:
+            names[name] = _user_compiled(callee, home)
+    clone = types.FunctionType(f.__code__, names, f.__name__, f.__defaults__, f.__closure__)
+    return njit(cache=False)(clone)
+
+
+def _rebound(f, replacements: dict, inline: bool = False):
+    """A copy of this module's (or kernels.step's) function ``f`` whose globals name ``replacements``,
+    compiled (numba, not cached) where numba is installed."""
+    f = getattr(f, "py_func", f)
+    clone = types.FunctionType(f.__code__, {**f.__globals__, **replacements}, f.__name__, f.__defaults__,
+                               f.__closure__)  # fmt: skip
+    if njit is None:
+        return clone
+    return njit(cache=False, inline="always" if inline else "never")(clone)
+
+
+_FOR: dict = {}
+
+
+def lanes_for(cls: type, n_constants: int, compiled: bool = True):
+    """The analytic lanes (``_lanes``) with the kernel-form controller ``cls`` (control/interface.py's
+    KernelController) in place of the paper's law: copies of kernels.step.control and of ``_lanes`` whose
+    globals name its functions (its ``output`` and ``update`` for the law's, its constants' row unpacked and
+    its ``initial`` state for ``_law_start``, its ``traces`` for what a lane keeps of its last row) — the
+    same loop, one text. ``compiled`` False: the same copies as plain Python (kernel="python")."""
+    key = (cls, n_constants, compiled and njit is not None)
+    if key not in _FOR:
+        home = cls.__module__
+        user = (lambda f: _user_compiled(f, home)) if compiled else (lambda f: getattr(f, "__func__", f))
+        out, upd, tr, init = (user(vars(_owner(cls, n))[n]) for n in ("output", "update", "traces", "initial"))
+        namespace = {"initial": init}
+        source = "def start(law, i):\n    c = (" + "".join(f"law[i, {k}], " for k in range(n_constants)) + ")\n"
+        exec(source + "    return c, initial(c)\n", namespace)  # noqa: S102 - the row's unpacking, n_constants wide
+        start = namespace["start"]
+        if compiled and njit is not None:
+            start = njit(cache=False)(start)
+        rebind = _rebound if compiled else (lambda f, r, inline=False: types.FunctionType(
+            getattr(f, "py_func", f).__code__, {**getattr(f, "py_func", f).__globals__, **r}))  # fmt: skip
+        control = rebind(_control if compiled else _step_control, {"law_output": out, "law_update": upd},
+                         inline=True)  # fmt: skip
+        _FOR[key] = rebind(_lanes, {"_control": control, "_law_start": start, "_law_final": tr})
+    return _FOR[key]
+
+
+def _owner(cls: type, name: str) -> type:
+    """The class of ``cls``'s MRO that defines ``name`` (a KernelController's default update / traces)."""
+    return next(k for k in cls.__mro__ if name in vars(k))
+
+
 COMPILED = njit is not None
 # the kernel's loops as plain Python (kernel="python"): without numba all of it is plain Python; with numba
 # the loops are, and the functions they call are the compiled ones bound below (the same functions)
@@ -380,6 +447,9 @@ if COMPILED:
     _constants, _row, _record, _sensors, _disturbance, _motors = (
         njit(cache=True)(f) for f in (_constants, _row, _record, _sensors, _disturbance, _motors)
     )
+    _gains, _start = jit(_gains), jit(_start)
+    _law_final = _gains
+    _law_start = njit(cache=True)(_law_start)
     _motor_inputs = jit(_motor_inputs)
     _axis_moment, _within, _sample, _index = (jit(f) for f in (_axis_moment, _within, _sample, _index))
     _model_rk4 = jit(_model_rk4, inline=True)

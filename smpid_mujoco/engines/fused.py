@@ -44,7 +44,8 @@ def fused_loop(plant, policy):
     kind = {"torque": TorqueActuation, "rotor": RotorActuation}[plant.actuation]
     if type(act) is not kind:
         return None
-    if type(policy.yaw) is not SlidingModePID or type(policy.pitch) is not SlidingModePID:
+    axes = (getattr(policy.controller, "yaw", None), getattr(policy.controller, "pitch", None))
+    if any(type(a) is not SlidingModePID for a in axes):  # the law's family but the PID (whose s is NaN)
         return None
     return _fused
 
@@ -59,7 +60,7 @@ def _fused(plant, policy, ref_yaw, ref_pitch, rows, run, n_steps, conditions):
 
     p = plant
     L = p.layout  # the plant's indices, constants and MjData views (no private attribute read here)
-    cy, cp = policy.yaw, policy.pitch
+    cy, cp = policy.controller.yaw, policy.controller.pitch
     actuation = policy.actuation
     iy, ip = actuation.inertia_yaw, actuation.inertia_pitch
     rotor = L.rotor

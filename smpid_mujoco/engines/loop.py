@@ -28,7 +28,7 @@ import numpy as np
 from .. import __version__
 from ..config import from_dict, to_dict
 from ..control.actuation import believed_actuation
-from ..control.controller import make_axis_controller
+from ..control.interface import LAW_SIGNALS, arrange, extra_signals, make_controller, policy_layout
 from ..control.reference import AxisReference
 from ..divergence import failure as _failure
 from ..divergence import left_bounds as _left_bounds
@@ -43,51 +43,45 @@ from ..trajectory import POLICY_COLUMNS, Trajectory, column_names, column_units
 
 
 class ClosedLoop:
-    """The scenario's controller (the paper's law or a baseline) on both axes, then the actuation step."""
+    """The scenario's controller (control.interface: the paper's law, a baseline, any registered or user
+    controller), then the actuation step (none for a controller that commands voltages)."""
 
     mode = "closed-loop"
 
     def __init__(self, scenario: Scenario, plant: Plant):
-        dt = scenario.run.control_period
-        c = scenario.controller
-        self.yaw = make_axis_controller(c.kind, c.yaw, dt)
-        self.pitch = make_axis_controller(c.kind, c.pitch, dt)
+        self.controller = make_controller(scenario)
+        self.signals = self.controller.signals
+        self._layout = policy_layout(self.signals)
+        self.voltages = self.controller.commands == "voltage"
         # what the controller believes the plant is ([controller.model]), never the plant's own parameters
-        self.actuation = believed_actuation(scenario)
+        self.actuation = None if self.voltages else believed_actuation(scenario)
+        if self.voltages:
+            self.limits = self.controller.context.limits
         # an identified model's actuation takes the body state (ModelVoltages.measure)
         self._measure = getattr(self.actuation, "measure", None)
 
     def __call__(self, t, yaw, pitch, yaw_rate, pitch_rate, ry, ry_d, ry_dd, rp, rp_d, rp_dd, d_yaw=0.0, d_pitch=0.0):
         """The plant's inputs for this sample and the row's policy columns; d_yaw, d_pitch: the lumped
-        disturbances an observer (kalman, eso) estimates (the law subtracts them where told to)."""
-        cy, cp = self.yaw, self.pitch
-        v_yaw = cy.output(ry, ry_d, ry_dd, yaw, yaw_rate, d_yaw)
-        v_pitch = cp.output(rp, rp_d, rp_dd, pitch, pitch_rate, d_pitch)
-        if self._measure is not None:  # an identified model's actuation estimates its rotors from the body state
-            self._measure(yaw, pitch, yaw_rate, pitch_rate)
-        u_tail, u_main, sat_tail, sat_main = self.actuation.apply(v_yaw, v_pitch, pitch, ry_d, rp_d)
-        row = (  # POLICY_COLUMNS, in order
-            u_tail,
-            u_main,
-            v_yaw,
-            v_pitch,
-            cy.s,
-            cp.s,
-            cy.kp,
-            cy.kd,
-            cy.ki,
-            cp.kp,
-            cp.kd,
-            cp.ki,
-            cy.E,
-            cp.E,
-            cy.lm,
-            cp.lm,
-            float(sat_tail),
-            float(sat_main),
-        )
-        cy.update(sat_tail)
-        cp.update(sat_main)
+        disturbances an observer (kalman, eso) estimates (the controller reads them where told to)."""
+        c = self.controller
+        v_yaw, v_pitch = c.output(t, (yaw, pitch, yaw_rate, pitch_rate), (ry, ry_d, ry_dd, rp, rp_d, rp_dd),
+                                  (d_yaw, d_pitch))  # fmt: skip
+        if self.voltages:  # the controller's own voltages, held to the motors' limits
+            (tail_limit, main_limit), (v_yaw, v_pitch) = self.limits, (float(v_yaw), float(v_pitch))
+            u_tail, u_main = min(max(v_yaw, -tail_limit), tail_limit), min(max(v_pitch, -main_limit), main_limit)
+            sat_tail, sat_main = abs(u_tail) >= tail_limit, abs(u_main) >= main_limit
+        else:
+            if self._measure is not None:  # an identified model's actuation estimates its rotors from the body
+                self._measure(yaw, pitch, yaw_rate, pitch_rate)
+            u_tail, u_main, sat_tail, sat_main = self.actuation.apply(v_yaw, v_pitch, pitch, ry_d, rp_d)
+        traces = c.traces()
+        if self._layout is None:  # POLICY_COLUMNS, in order: the law's columns are the traces
+            row = (u_tail, u_main, v_yaw, v_pitch, *traces, float(sat_tail), float(sat_main))
+        else:  # the law's columns a controller fills (NaN where none), then its own signals
+            law_part = arrange(self._layout, traces)
+            n = len(LAW_SIGNALS)
+            row = (u_tail, u_main, v_yaw, v_pitch, *law_part[:n], float(sat_tail), float(sat_main), *law_part[n:])
+        c.update(sat_tail, sat_main)
         return row
 
 
@@ -267,7 +261,9 @@ def simulate(
     run = scenario.run
     dt = run.control_period
     n_steps = run.n_steps
-    names = column_names(plant.internal_names)
+    policy = ClosedLoop(scenario, plant) if inputs is None else Replay(inputs)
+    signals = extra_signals(policy.signals) if inputs is None else ()  # a controller's own columns
+    names = column_names(plant.internal_names, signals=signals)
     diverged = None
     try:
         plant.reset(scenario.initial)
@@ -277,11 +273,10 @@ def simulate(
     yaw0, pitch0, _, _ = plant.observe()
     ref_yaw = AxisReference(scenario.reference.yaw, yaw0, dt, "yaw")
     ref_pitch = AxisReference(scenario.reference.pitch, pitch0, dt, "pitch")
-    policy = ClosedLoop(scenario, plant) if inputs is None else Replay(inputs)
     conditions = make_conditions(scenario, yaw0, pitch0, inputs is None)
     ideal = all(c is None for c in conditions)
 
-    packed = column_names(plant.internal_names, conditions=not ideal)
+    packed = column_names(plant.internal_names, conditions=not ideal, signals=signals)
     chunk = recorder.chunk_steps if recorder is not None else None
     rows = Rows(names, packed, n_steps, recorder=recorder, chunk=chunk, spill_dir=spill_dir)
     if recorder is not None:
@@ -302,8 +297,9 @@ def simulate(
         "scenario": to_dict(scenario),
         "plant": plant.describe(),
         "units": {
-            **column_units(plant.input_unit, plant.internal_names),
+            **column_units(plant.input_unit, plant.internal_names, signals),
             **getattr(plant, "internal_units", {}),
+            **({"v_yaw": "V", "v_pitch": "V"} if getattr(policy, "voltages", False) else {}),  # its own command
         },
         "diverged": diverged,
     }

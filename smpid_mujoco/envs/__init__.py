@@ -20,7 +20,8 @@ import numpy as np
 from ..config import override, to_dict
 from ..engines.loop import ClosedLoop
 from ..errors import InputError
-from ..schema import CONTROLLERS, Scenario
+from ..registry import load
+from ..schema import Scenario
 from .trms import OBSERVATION, TRMSEnv, scenario_for, voltage_limits
 
 ENV_ID = "smpid_mujoco/TRMS-v0"
@@ -111,12 +112,15 @@ def _first_difference(a: dict, b: dict, prefix: str = "") -> str | None:
 
 
 def policy(kind: str, scenario: str | Scenario | gym.Env = "paper-rotor", **env_options) -> ControllerPolicy:
-    """``kind`` (smpid or a baseline) as the policy of an environment: ``policy(kind, env)`` binds it to
+    """``kind`` (any controller: a registered name or "module:Class", docs/controllers.md) as the policy of
+    an environment: ``policy(kind, env)`` binds it to
     ``env`` (the way to use it); with a scenario (a name, a file, a Scenario, and ``env_options``: plant,
     model, actuation, as the environment was made) the policy must be bound with ``.bind(env)``, which
     refuses an environment of another scenario."""
-    if kind not in CONTROLLERS:
-        raise InputError("policy", f"unknown controller {kind!r}; allowed: {', '.join(CONTROLLERS)}")
+    try:
+        load(kind)
+    except InputError as exc:
+        raise InputError("policy", f"unknown controller {kind!r}: {exc.message}") from None
     if isinstance(scenario, gym.Env):
         if env_options:
             raise InputError("policy", f"takes no {', '.join(env_options)} with an environment: it drives env's own")

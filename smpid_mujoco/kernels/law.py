@@ -78,3 +78,38 @@ def update(c, kp, kd, ki, E, ri, e1, e2, s, xd1, saturated):
         kd = min(max(kd, c[DLO]), c[DHI])
         ki = min(max(ki, c[ILO]), c[IHI])
     return kp, kd, ki, E + dt * e1, ri
+
+
+# ---- the law on both axes as a controller of the interface's kernel form (control/interface.py) ----
+# c = (yaw row, pitch row) of LAW; x = (yaw state, pitch state), each (kp, kd, ki, E, ref integral, Lm, e1, e2,
+# s, xd1): the state the update needs from the output (kernels/step.py's law_output, law_update, law_final)
+
+
+def start(cy, cp):
+    """The state at the start, from each axis's row (its state columns: the controller's state as it stands)."""
+    return ((cy[KP], cy[KD], cy[KI], cy[E0], cy[RI], cy[LM], 0.0, 0.0, 0.0, 0.0),
+            (cp[KP], cp[KD], cp[KI], cp[E0], cp[RI], cp[LM], 0.0, 0.0, 0.0, 0.0))  # fmt: skip
+
+
+def both_output(c, x, t, y, r, d):
+    """(v_yaw, v_pitch, x): :func:`output` on yaw (the tail) then pitch (the main rotor)."""
+    cy, cp = c
+    (ykp, ykd, yki, yE, yri, ylm, _, _, _, _), (pkp, pkd, pki, pE, pri, plm, _, _, _, _) = x
+    v_yaw, ye1, ye2, ys, ylm = output(cy, ykp, ykd, yki, yE, yri, ylm, r[0], r[1], r[2], y[0], y[2], d[0])
+    v_pitch, pe1, pe2, ps, plm = output(cp, pkp, pkd, pki, pE, pri, plm, r[3], r[4], r[5], y[1], y[3], d[1])
+    return v_yaw, v_pitch, ((ykp, ykd, yki, yE, yri, ylm, ye1, ye2, ys, r[0]),
+                            (pkp, pkd, pki, pE, pri, plm, pe1, pe2, ps, r[3]))  # fmt: skip
+
+
+def both_update(c, x, saturated_tail, saturated_main):
+    """x one sample on: :func:`update` on each axis (yaw frozen by the tail's saturation, pitch by the main's)."""
+    cy, cp = c
+    (ykp, ykd, yki, yE, yri, ylm, ye1, ye2, ys, yr), (pkp, pkd, pki, pE, pri, plm, pe1, pe2, ps, pr) = x
+    ykp, ykd, yki, yE, yri = update(cy, ykp, ykd, yki, yE, yri, ye1, ye2, ys, yr, saturated_tail)
+    pkp, pkd, pki, pE, pri = update(cp, pkp, pkd, pki, pE, pri, pe1, pe2, ps, pr, saturated_main)
+    return ((ykp, ykd, yki, yE, yri, ylm, ye1, ye2, ys, yr), (pkp, pkd, pki, pE, pri, plm, pe1, pe2, ps, pr))
+
+
+def gains(c, x):
+    """The gains this sample uses (kp, kd, ki of yaw, then pitch): what a lane keeps of its last row."""
+    return (x[0][0], x[0][1], x[0][2], x[1][0], x[1][1], x[1][2])

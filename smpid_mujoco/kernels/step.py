@@ -17,29 +17,32 @@ from .actuation import actuate
 from .conditions import advance, axis_moment, delayed, disturbance_estimate, measure, motor_inputs
 from .identified import actuate as model_actuate
 from .identified import measured
-from .law import output, update
+from .law import both_output as law_output
+from .law import both_update as law_update
 
 
 def control(
-    cy, cp, y_law, p_law, ref_yaw, ref_pitch, conditioned, sensors, noise, y_rate, p_rate, code, K, model_act,
+    c, x, ref_yaw, ref_pitch, conditioned, sensors, noise, y_rate, p_rate, code, K, model_act,
     estimate, R, act_state, dt, delay, line, head, disturbance, t, dist, state, motors,
 ):  # fmt: skip  # at most 30 arguments: numba inlines no call of more (CPython packs them as *args)
     """One step at the true ``state`` (yaw, pitch, yaw_rate, pitch_rate), the references (xd, xd', xd'') of
     each axis held.
 
-    cy, cp: the axes' rows of the law's constants (kernels/law.py LAW), y_law / p_law their states (kp, kd,
-    ki, E, ref integral, Lm). ``conditioned``: the sensors (kernels.conditions.SENSORS row ``sensors``,
-    this sample's ``noise`` on yaw and pitch, the rate estimators' states), the delay (``delay`` samples on
-    ``line`` from ``head``) and the disturbances (``disturbance``: kernels.conditions.axis_moment's
-    constants for yaw then pitch, then whether any is on; their noise ``dist`` this step, at time ``t``)
-    and the motors' DAC and dead zone (``motors``: kernels.conditions.motor_inputs's row) apply.
+    c, x: the controller's constants and state, which ``law_output`` and ``law_update`` take (a controller of
+    control/interface.py's kernel form: here the paper's law on both axes, kernels/law.py's both_output and
+    both_update; engines/batch_kernel.py binds another's in a copy of this function). ``conditioned``: the
+    sensors (kernels.conditions.SENSORS row ``sensors``, this sample's ``noise`` on yaw and pitch, the rate
+    estimators' states), the delay (``delay`` samples on ``line`` from ``head``) and the disturbances
+    (``disturbance``: kernels.conditions.axis_moment's constants for yaw then pitch, then whether any is on;
+    their noise ``dist`` this step, at time ``t``) and the motors' DAC and dead zone (``motors``:
+    kernels.conditions.motor_inputs's row) apply.
     ``code``: 0 the standard model's actuation (its ROW ``R``, state ``act_state``), else an identified
     model's (kernels/identified.py: constants K, ``model_act`` = (inertia_yaw, inertia_pitch, gravity,
     cross-reaction, lag compensation), its rotor ``estimate``).
 
-    Returns (finite, v_yaw, v_pitch, u_tail, u_main, sat_tail, sat_main, d_yaw, d_pitch, y_law, p_law,
-    y_rate, p_rate, estimate, act_state, head): ``finite`` False when the law's outputs are not numbers
-    (loop._loop's check: nothing after it ran, the states are the ones given)."""
+    Returns (finite, v_yaw, v_pitch, u_tail, u_main, sat_tail, sat_main, d_yaw, d_pitch, x (after the
+    output), x (after the update), y_rate, p_rate, estimate, act_state, head): ``finite`` False when the
+    law's outputs are not numbers (loop._loop's check: nothing after it ran, the states are the ones given)."""
     yaw, pitch, yaw_rate, pitch_rate = state
     ry, ry_d, ry_dd = ref_yaw
     rp, rp_d, rp_dd = ref_pitch
@@ -50,16 +53,10 @@ def control(
             sensors, noise[0], noise[1], y_rate, p_rate, yaw, pitch, yaw_rate, pitch_rate
         )
         d_yaw_hat, d_pitch_hat = disturbance_estimate(sensors, y_rate), disturbance_estimate(sensors, p_rate)
-    ykp, ykd, yki, yE, yri, ylm = y_law
-    pkp, pkd, pki, pE, pri, plm = p_law
-    v_yaw, ye1, ye2, ys, ylm = output(
-        cy, ykp, ykd, yki, yE, yri, ylm, ry, ry_d, ry_dd, seen_yaw, seen_yaw_rate, d_yaw_hat
-    )
-    v_pitch, pe1, pe2, ps, plm = output(
-        cp, pkp, pkd, pki, pE, pri, plm, rp, rp_d, rp_dd, seen_pitch, seen_pitch_rate, d_pitch_hat
-    )
+    v_yaw, v_pitch, x_out = law_output(c, x, t, (seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate),
+                                       (ry, ry_d, ry_dd, rp, rp_d, rp_dd), (d_yaw_hat, d_pitch_hat))  # fmt: skip
     if not math.isfinite(v_yaw + v_pitch):  # the controller's state left the numbers
-        return (False, v_yaw, v_pitch, 0.0, 0.0, False, False, 0.0, 0.0, y_law, p_law, y_rate, p_rate, estimate,
+        return (False, v_yaw, v_pitch, 0.0, 0.0, False, False, 0.0, 0.0, x, x, y_rate, p_rate, estimate,
                 act_state, head)  # fmt: skip
     if conditioned:  # an observer takes the commanded accelerations (conditions.Sensors.advance)
         y_rate, p_rate = advance(sensors, y_rate, p_rate, v_yaw, v_pitch)
@@ -82,7 +79,6 @@ def control(
         d = disturbance
         d_yaw = axis_moment(d[0], d[1], d[2], d[3], t, dist[0])
         d_pitch = axis_moment(d[4], d[5], d[6], d[7], t, dist[1])
-    ykp, ykd, yki, yE, yri = update(cy, ykp, ykd, yki, yE, yri, ye1, ye2, ys, ry, sat_tail)
-    pkp, pkd, pki, pE, pri = update(cp, pkp, pkd, pki, pE, pri, pe1, pe2, ps, rp, sat_main)
-    return (True, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch, (ykp, ykd, yki, yE, yri, ylm),
-            (pkp, pkd, pki, pE, pri, plm), y_rate, p_rate, estimate, act_state, head)  # fmt: skip
+    x_next = law_update(c, x_out, sat_tail, sat_main)
+    return (True, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch, x_out, x_next, y_rate, p_rate,
+            estimate, act_state, head)  # fmt: skip
