@@ -62,6 +62,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
     rows = []
+    label = {"serial": "the readable loop, analytic", "fused": "the fused loop, MuJoCo", "lanes": "analytic lanes"}
     for what in ("serial", "fused", "lanes"):
         for tree in (args.before, ROOT):  # warm numba's caches of both trees
             measure(tree, what)
@@ -70,14 +71,14 @@ def main() -> None:
             before.append(measure(args.before, what))
             after.append(measure(ROOT, what))
         b, a = statistics.median(before), statistics.median(after)
-        rows.append((f"built-in law, {what}", b, a, a / b))
+        rows.append((f"the paper's law, {label[what]}: before -> after", b, a, a / b))
     for what in ("lanes", "pd-lanes", "st-lanes"):
         measure(ROOT, what)
     law = [measure(ROOT, "lanes") for _ in range(args.repeat)]
     for what, name in (("pd-lanes", "a user's PD (plain functions)"), ("st-lanes", "super-twisting")):
         own = [measure(ROOT, what) for _ in range(args.repeat)]
-        rows.append((f"{name}, lanes, vs the law's lanes", statistics.median(law), statistics.median(own),
-                     statistics.median(own) / statistics.median(law)))  # fmt: skip
+        b, a = statistics.median(law), statistics.median(own)
+        rows.append((f"{name} as lanes, against the paper's law's lanes", b, a, a / b))
     print("| what | before / reference [us per step] | after [us per step] | ratio |")
     print("|---|---|---|---|")
     for name, b, a, ratio in rows:
