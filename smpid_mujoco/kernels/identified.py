@@ -1,8 +1,10 @@
-"""The two identified TRMS models behind one interface, and their voltage actuation (ModelVoltages).
+"""The identified TRMS models behind one interface, and their voltage actuation (ModelVoltages).
 
-``code`` names the model (CODES: 1 rotondo2013, 2 tastemirov2017; kernels/rotondo2013.py and
-kernels/tastemirov2017.py hold each one's equations, ``K`` its constants); every state is a 6-tuple in
-the model's own order (INDEX says where yaw, pitch, their rates and the two rotors sit). The actuation
+``code`` names the model (CODES: 1 rotondo2013, 2 tastemirov2017, in MODELS order); each model's kernel
+module (kernels/rotondo2013.py, kernels/tastemirov2017.py) holds its equations and the functions of
+INTERFACE, ``K`` its constants; every state is a 6-tuple in the model's own order (``index`` says where
+yaw, pitch, their rates and the two rotors sit). INTERFACE's functions here take the code first and call
+that model's own: one dispatch, generated once for every operation (a new model adds no branch). The actuation
 is actuation.ModelVoltages's arithmetic (its docstring gives the three model-based additions); its
 estimate of the model's state, the body measured and the rotors integrated, goes in and comes out.
 """
@@ -14,47 +16,42 @@ import math
 from . import rotondo2013, tastemirov2017
 from .bounds import stop
 
-CODES = {"rotondo2013": 1, "tastemirov2017": 2}
+# the identified models' kernels, in code order (1, 2, ...): a new identified model is its kernel module,
+# with the interface below, and one entry here
+MODELS = (rotondo2013, tastemirov2017)
+CODES = {m.__name__.rsplit(".", 1)[1]: code for code, m in enumerate(MODELS, start=1)}
+
+# the interface every identified model's kernel has: name -> (its arguments after the code, what it gives)
+INTERFACE = {
+    "index": ("", "where (yaw, yaw rate, pitch, pitch rate, tail rotor, main rotor) sit in the model's state"),
+    "rest": ("K", "the pitch at which the beam rests with the motors off [rad above horizontal]"),
+    "limits": ("K", "(|u_tail|, |u_main|) limits [V]"),
+    "derivatives": ("K, x, u_tail, u_main, q_yaw, q_pitch", "the model's x' (voltages [V], external moments [N*m])"),
+    "voltages_for": ("K, m_tail, m_main", "the held voltages whose settled rotors give the thrust moments"),
+    "settled_speeds": ("K, u_tail, u_main", "(tail, main) rotor speeds settled under held voltages"),
+    "rest_state": ("K, pitch, u_tail, u_main", "the state resting at pitch (above horizontal) with held voltages"),
+    "inertias": ("K, pitch", "(yaw, pitch) nominal inertias at pitch above horizontal [kg*m^2]"),
+}
 
 
-def settled_speed(drive, loss, forward, reverse, u):
-    """The speed a DC-motor-driven rotor settles at under a held voltage u.
-
-    drive*u = loss*w + k*w|w| with k = forward (w >= 0) or reverse: the root of the quadratic written
-    without cancellation, 2a / (loss + sqrt(loss^2 + 4 k a)), a = |drive*u|. Both identified models'
-    motors have this steady state."""
-    target = drive * u
-    a = abs(target)
-    if a == 0.0:
-        return 0.0
-    k = forward if target > 0.0 else reverse
-    return math.copysign(2.0 * a / (loss + math.sqrt(loss * loss + 4.0 * k * a)), target)
-
-
-def index(code):
-    """Where (yaw, yaw rate, pitch, pitch rate, tail rotor, main rotor) sit in the model's state."""
-    if code == 1:
-        return 2, 1, 5, 4, 0, 3
-    return 2, 3, 0, 1, 5, 4
+def _dispatch(name: str, args: str, doc: str):
+    """``name(code, *args)``: model ``code``'s own ``name`` — the one dispatch, written here once for every
+    operation and every model of MODELS (compiled from this file's text: numba compiles and caches it as a
+    function of this module)."""
+    lines = [f"def {name}(code{', ' if args else ''}{args}):"]
+    for code, model in enumerate(MODELS, start=1):
+        call = f"{model.__name__.rsplit('.', 1)[1]}.{name}({args})"
+        lines.append(f"    if code == {code}:\n        return {call}" if code < len(MODELS) else f"    return {call}")
+    namespace = {}
+    exec(compile("\n".join(lines) + "\n", __file__, "exec"), globals(), namespace)  # noqa: S102
+    f = namespace[name]
+    f.__doc__ = f"{doc[0].upper()}{doc[1:]} (of the model ``code`` names: CODES)."
+    return f
 
 
-def rest(code, K):
-    """The pitch at which the beam rests with the motors off [rad above horizontal]."""
-    return K[rotondo2013.REST] if code == 1 else K[tastemirov2017.REST]
-
-
-def limits(code, K):
-    """(|u_tail|, |u_main|) limits [V]."""
-    if code == 1:
-        return K[rotondo2013.U_TAIL_MAX], K[rotondo2013.U_MAIN_MAX]
-    return K[tastemirov2017.U_MAX], K[tastemirov2017.U_MAX]
-
-
-def derivatives(code, K, x, u_tail, u_main, q_yaw, q_pitch):
-    """The model's x' (voltages [V], external axis moments [N*m])."""
-    if code == 1:
-        return rotondo2013.derivatives(K, x, u_tail, u_main, q_yaw, q_pitch)
-    return tastemirov2017.derivatives(K, x, u_tail, u_main, q_yaw, q_pitch)
+index, rest, limits, derivatives, voltages_for, settled_speeds, rest_state, inertias = (
+    _dispatch(name, args, doc) for name, (args, doc) in INTERFACE.items()
+)
 
 
 def rk4(code, K, x, u_tail, u_main, q_yaw, q_pitch, h):
@@ -83,24 +80,6 @@ def rk4(code, K, x, u_tail, u_main, q_yaw, q_pitch, h):
     ), failed
 
 
-def voltages_for(code, K, m_tail, m_main):
-    """The held voltages whose settled rotors give the thrust moments m_tail, m_main [N*m]."""
-    if code == 1:
-        return rotondo2013.voltages_for(K, m_tail, m_main)
-    return tastemirov2017.voltages_for(K, m_tail, m_main)
-
-
-def settled_speeds(code, K, u_tail, u_main):
-    """(tail, main) rotor speeds settled under held voltages."""
-    if code == 1:
-        r = rotondo2013
-        return (settled_speed(K[r.TAIL_DRIVE], K[r.TAIL_REST_LOSS], K[r.K_THP], K[r.K_THN], u_tail),
-                settled_speed(K[r.MAIN_DRIVE], K[r.MAIN_REST_LOSS], K[r.K_TVP], K[r.K_TVN], u_main))  # fmt: skip
-    t = tastemirov2017
-    return (settled_speed(K[t.TAIL_DRIVE], K[t.TAIL_LOSS], K[t.CRT], K[t.CRT], u_tail),
-            settled_speed(K[t.MAIN_DRIVE], K[t.MAIN_LOSS], K[t.CRM], K[t.CRM], u_main))  # fmt: skip
-
-
 def replaced(x, i, v):
     """x with x[i] = v (a 6-tuple)."""
     return (v if i == 0 else x[0], v if i == 1 else x[1], v if i == 2 else x[2], v if i == 3 else x[3],
@@ -112,21 +91,6 @@ def stopped(code, x, low, high):
     _, _, ip, ipr, _, _ = index(code)
     angle, rate = stop(x[ip], x[ipr], low, high)
     return replaced(replaced(x, ip, angle), ipr, rate)
-
-
-def rest_state(code, K, pitch, u_tail, u_main):
-    """The state resting at ``pitch`` (above horizontal) with held voltages: rates zero, rotors settled."""
-    w_tail, w_main = settled_speeds(code, K, u_tail, u_main)
-    if code == 1:
-        return w_tail, 0.0, 0.0, w_main, 0.0, pitch
-    return pitch, 0.0, K[tastemirov2017.PHI_ZERO], 0.0, w_main, w_tail
-
-
-def inertias(code, K, pitch):
-    """(yaw, pitch) nominal inertias at ``pitch`` above horizontal [kg*m^2]."""
-    if code == 1:
-        return rotondo2013.yaw_inertia(K, pitch), K[rotondo2013.JV]
-    return tastemirov2017.yaw_inertia(K, pitch), tastemirov2017.pitch_inertia(K, pitch)
 
 
 def gravity_moment(code, K, pitch):

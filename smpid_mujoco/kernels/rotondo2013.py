@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 
+from .rotor import settled_speed
+
 # the constants' order in K (trms.rotondo2013.constants); numba reads these ints as constants
 NAMES = (
     "tail_in", "tail_loss", "J_tr", "main_torque_in", "main_torque_loss", "J_mr", "KA_KB", "KC", "KD", "KE",
@@ -54,7 +56,7 @@ def derivatives(K, x, u_tail, u_main, q_yaw, q_pitch):
     """x' at state x, voltages u_tail, u_main [V] and external axis moments q_yaw, q_pitch [N*m]."""
     w_h, W_h, th_h, w_v, W_v, th_v = x
     c, s = math.cos(th_v), math.sin(th_v)
-    j_h = K[KD] * c * c + K[KE] * s * s + K[KF]
+    j_h = yaw_inertia(K, th_v)
     f2, f5 = two_sided(K[K_FHP], K[K_FHN], w_h), two_sided(K[K_FVP], K[K_FVN], w_v)
     f3, f6 = cable_moments(K, th_h, th_v)
     dw_h, dw_v, main_torque = rotor_rates(K, w_h, w_v, u_tail, u_main)
@@ -92,3 +94,38 @@ def yaw_inertia(K, pitch):
     """J_h at ``pitch`` above horizontal."""
     c, s = math.cos(pitch), math.sin(pitch)
     return K[KD] * c * c + K[KE] * s * s + K[KF]
+
+
+# ---- the identified models' interface (kernels/identified.py dispatches on the model's code to these) ----
+
+
+def index():
+    """Where (yaw, yaw rate, pitch, pitch rate, tail rotor, main rotor) sit in the state."""
+    return 2, 1, 5, 4, 0, 3
+
+
+def rest(K):
+    """The pitch at which the beam rests with the motors off [rad above horizontal]."""
+    return K[REST]
+
+
+def limits(K):
+    """(|u_tail|, |u_main|) limits [V]."""
+    return K[U_TAIL_MAX], K[U_MAIN_MAX]
+
+
+def settled_speeds(K, u_tail, u_main):
+    """(tail, main) rotor speeds settled under held voltages."""
+    return (settled_speed(K[TAIL_DRIVE], K[TAIL_REST_LOSS], K[K_THP], K[K_THN], u_tail),
+            settled_speed(K[MAIN_DRIVE], K[MAIN_REST_LOSS], K[K_TVP], K[K_TVN], u_main))  # fmt: skip
+
+
+def rest_state(K, pitch, u_tail, u_main):
+    """The state resting at ``pitch`` (above horizontal) with held voltages: rates zero, rotors settled."""
+    w_tail, w_main = settled_speeds(K, u_tail, u_main)
+    return w_tail, 0.0, 0.0, w_main, 0.0, pitch
+
+
+def inertias(K, pitch):
+    """(yaw, pitch) nominal inertias at ``pitch`` above horizontal [kg*m^2]."""
+    return yaw_inertia(K, pitch), K[JV]

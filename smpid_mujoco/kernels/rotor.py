@@ -20,3 +20,17 @@ def moment_curve(tau, a, b):
 def inverse_moment_curve(moment, a, b):
     """The tau that gives ``moment`` on M = a*tau*|tau| + b*tau."""
     return 2.0 * moment / (b + math.sqrt(b * b + 4.0 * a * abs(moment)))
+
+
+def settled_speed(drive, loss, forward, reverse, u):
+    """The speed a DC-motor-driven rotor settles at under a held voltage u.
+
+    drive*u = loss*w + k*w|w| with k = forward (w >= 0) or reverse: the root of the quadratic written
+    without cancellation, 2a / (loss + sqrt(loss^2 + 4 k a)), a = |drive*u|. Both identified models'
+    motors have this steady state."""
+    target = drive * u
+    a = abs(target)
+    if a == 0.0:
+        return 0.0
+    k = forward if target > 0.0 else reverse
+    return math.copysign(2.0 * a / (loss + math.sqrt(loss * loss + 4.0 * k * a)), target)

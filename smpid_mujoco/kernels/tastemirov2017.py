@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 
+from .rotor import settled_speed
+
 NAMES = (
     "lm", "lt", "Rm", "Rt", "kvm", "kvt", "ktm", "ktt", "kum", "kut", "Im1", "It1", "Ipsi", "Iphi", "Ic",
     "fvpsi", "fcpsi", "fvphi", "fcphi", "fvm", "fvt", "Ctm", "Ctt", "Crm", "Crt", "Cc", "Gz", "Gy", "Hz",
@@ -83,3 +85,38 @@ def pitch_inertia(K, psi):
     """I_psi - I_t1 - H(psi)^2 / J(psi), the pitch axis's effective inertia with yaw free."""
     h = K[HY] * math.sin(psi) + K[HZ] * math.cos(psi)
     return K[IPSI] - K[IT1] - h**2 / yaw_inertia(K, psi)
+
+
+# ---- the identified models' interface (kernels/identified.py dispatches on the model's code to these) ----
+
+
+def index():
+    """Where (yaw, yaw rate, pitch, pitch rate, tail rotor, main rotor) sit in the state."""
+    return 2, 3, 0, 1, 5, 4
+
+
+def rest(K):
+    """The pitch at which the beam rests with the motors off [rad above horizontal]."""
+    return K[REST]
+
+
+def limits(K):
+    """(|u_tail|, |u_main|) limits [V]."""
+    return K[U_MAX], K[U_MAX]
+
+
+def settled_speeds(K, u_tail, u_main):
+    """(tail, main) rotor speeds settled under held voltages."""
+    return (settled_speed(K[TAIL_DRIVE], K[TAIL_LOSS], K[CRT], K[CRT], u_tail),
+            settled_speed(K[MAIN_DRIVE], K[MAIN_LOSS], K[CRM], K[CRM], u_main))  # fmt: skip
+
+
+def rest_state(K, pitch, u_tail, u_main):
+    """The state resting at ``pitch`` (above horizontal) with held voltages: rates zero, rotors settled."""
+    w_tail, w_main = settled_speeds(K, u_tail, u_main)
+    return pitch, 0.0, K[PHI_ZERO], 0.0, w_main, w_tail
+
+
+def inertias(K, pitch):
+    """(yaw, pitch) nominal inertias at ``pitch`` above horizontal [kg*m^2]."""
+    return yaw_inertia(K, pitch), pitch_inertia(K, pitch)

@@ -28,7 +28,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ..kernels.identified import settled_speed  # noqa: F401 - re-exported: the models' motors' steady state
+from ..kernels.rotor import settled_speed  # noqa: F401 - re-exported: the models' motors' steady state
 
 State = Sequence[float]
 

@@ -191,9 +191,8 @@ class Rotondo2013Params:
         return math.atan2(self.K_A - self.K_B, self.K_C)
 
     def J_h(self, pitch: float) -> float:
-        """Yaw inertia at ``pitch`` (above horizontal)."""
-        c, s = math.cos(pitch), math.sin(pitch)
-        return self.K_D * c * c + self.K_E * s * s + self.K_F
+        """Yaw inertia at ``pitch`` (above horizontal): kernels/rotondo2013.py's yaw_inertia."""
+        return kernel.yaw_inertia(constants(self), pitch)
 
 
 def constants(p: Rotondo2013Params) -> tuple[float, ...]:
@@ -243,7 +242,7 @@ ROTONDO2013 = Model(
     derivatives=derivatives,
     rest_state=rest_state,
     index={"yaw_rate": 1, "yaw": 2, "pitch_rate": 4, "pitch": 5},
-    inertias=lambda p, pitch: (p.J_h(pitch), p.J_v),
+    inertias=lambda p, pitch: identified.inertias(CODE, constants(p), pitch),
     voltage_limits=lambda p: (p.u_tail_max, p.u_main_max),
     rest_pitch=lambda p: p.rest_pitch,
     rotors=(("tail_rotor", 0), ("main_rotor", 3)),
