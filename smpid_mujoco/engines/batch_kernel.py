@@ -17,19 +17,19 @@ import types
 # the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
 # the serial controller's, compiled below
 from ..kernels import jit
-from ..kernels.bounds import stop as _stop
 from ..kernels.bounds import within as _within
 from ..kernels.conditions import SENSORS
 from ..kernels.conditions import axis_moment as _axis_moment
 from ..kernels.conditions import motor_inputs as _motor_inputs
+from ..kernels.identified import advance as _model_advance
 from ..kernels.identified import index as _index
-from ..kernels.identified import rk4 as _model_rk4
-from ..kernels.identified import stopped as _stopped
+from ..kernels.identified import rk4 as identified_rk4
 from ..kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
 from ..kernels.law import gains as _gains
 from ..kernels.law import start as _start
 from ..kernels.mujoco_inputs import inputs as _inputs
 from ..kernels.reference import sample as _sample
+from ..kernels.standard import advance as _advance
 from ..kernels.standard import rk4 as _rk4
 from ..kernels.standard import torque_inputs as _torque_inputs
 from ..kernels.step import control as _control
@@ -204,29 +204,18 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
                 at[i, 0], at[i, 1] = v_yaw, v_pitch
                 break
             _record(rec[i], step, yaw, pitch, ut, um, sat_tail, sat_main, ry, rp)
-            failed = False
-            if code != 0:  # ---- ModelPlant.step ----
-                for _ in range(substeps):
-                    xm, failed_now = _model_rk4(code, Kl, xm, ut, um, d_yaw, d_pitch, h)
-                    failed = failed or failed_now
-                    if not low <= xm[ip_] <= high:  # the beam at a stop
-                        xm = _stopped(code, xm, low, high)
-            else:
-                # ---- AnalyticPlant.step ----
+            if code != 0:  # ModelPlant.step
+                xm, failed = _model_advance(code, Kl, xm, ut, um, d_yaw, d_pitch, h, substeps, low, high)
+            else:  # AnalyticPlant.step
                 if rotor:
                     u1, u2 = um, ut
                 else:
                     psi, dpsi, phi, dphi, tau1, tau2, mr = _torque_inputs(
                         pp, um, ut, (psi, dpsi, phi, dphi, tau1, tau2, mr)
                     )
-                for _ in range(substeps):  # AnalyticPlant.step: kernels.standard.rk4
-                    x, failed_now = _rk4(
-                        pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch, (psi, dpsi, phi, dphi, tau1, tau2, mr), h
-                    )
-                    psi, dpsi, phi, dphi, tau1, tau2, mr = x
-                    failed = failed or failed_now
-                    if not low <= psi <= high:  # the beam at a stop
-                        psi, dpsi = _stop(psi, dpsi, low, high)
+                x, failed = _advance(pp, rotor, friction, vs, u1, u2, d_yaw, d_pitch,
+                                     (psi, dpsi, phi, dphi, tau1, tau2, mr), h, substeps, low, high)  # fmt: skip
+                psi, dpsi, phi, dphi, tau1, tau2, mr = x
             if failed:
                 rows[i] = step
                 status[i] = 2
@@ -452,8 +441,11 @@ if COMPILED:
     _law_start = njit(cache=True)(_law_start)
     _motor_inputs = jit(_motor_inputs)
     _axis_moment, _within, _sample, _index = (jit(f) for f in (_axis_moment, _within, _sample, _index))
-    _model_rk4 = jit(_model_rk4, inline=True)
-    _stop, _stopped = jit(_stop), jit(_stopped)
+    # each model's control period (kernels.standard.advance, kernels.identified.advance), inlined, their RK4
+    # steps inlined into them (compiled first, above and here)
+    _advance = jit(_advance, inline=True)
+    jit(identified_rk4, inline=True)
+    _model_advance = jit(_model_advance, inline=True)
     _control = jit(_control, inline=True)  # kernels/step.py's control step and its callees, inlined
     _reference = njit(cache=True)(_reference)
     lanes = njit(cache=True)(_lanes)

@@ -27,7 +27,7 @@ from ..engines.batch import condition_row
 from ..engines.batch_kernel import COND, DELAY, DISTURBED, MOTOR, REF
 from ..errors import InputError
 from ..kernels import conditions, episode, identified, jit, reference, standard
-from ..kernels.bounds import stop, within
+from ..kernels.bounds import within
 from .trms import TRMSEnv
 
 AXES = ("yaw", "pitch")
@@ -66,18 +66,13 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
             d_yaw = conditions.axis_moment(k[d], k[d + 1], k[d + 2], k[d + 3], t, dist[i, 0, step])
             d_pitch = conditions.axis_moment(k[d + 4], k[d + 5], k[d + 6], k[d + 7], t, dist[i, 1, step])
         xi = x[i]
-        failed = False
         if code == 0:  # AnalyticPlant.step, rotor actuation
             p = P[i]
             pp = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],
                   p[15], p[16], p[17], p[18], p[19], p[20])  # fmt: skip
             s7 = (xi[0], xi[1], xi[2], xi[3], xi[4], xi[5], xi[6])
-            for _ in range(substeps[i]):
-                s7, failed_now = standard.rk4(pp, True, friction[i], vs[i], u_main, u_tail, d_yaw, d_pitch, s7, h[i])
-                failed = failed or failed_now
-                if not stops[i, 0] <= s7[0] <= stops[i, 1]:  # the beam at a stop (kernels.bounds.stop)
-                    q, dq = stop(s7[0], s7[1], stops[i, 0], stops[i, 1])
-                    s7 = (q, dq, s7[2], s7[3], s7[4], s7[5], s7[6])
+            s7, failed = standard.advance(pp, True, friction[i], vs[i], u_main, u_tail, d_yaw, d_pitch, s7, h[i],
+                                          substeps[i], stops[i, 0], stops[i, 1])  # fmt: skip
             if not failed:
                 xi[0], xi[1], xi[2], xi[3], xi[4], xi[5], xi[6] = s7
             yaw, pitch, yaw_rate, pitch_rate = xi[2], xi[0], xi[3], xi[1]
@@ -85,11 +80,8 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
         else:  # ModelPlant.step
             Ki = K[i]
             s6 = (xi[0], xi[1], xi[2], xi[3], xi[4], xi[5])
-            for _ in range(substeps[i]):
-                s6, failed_now = identified.rk4(code, Ki, s6, u_tail, u_main, d_yaw, d_pitch, h[i])
-                failed = failed or failed_now
-                if not stops[i, 0] <= s6[identified.index(code)[2]] <= stops[i, 1]:  # the beam at a stop
-                    s6 = identified.stopped(code, s6, stops[i, 0], stops[i, 1])
+            s6, failed = identified.advance(code, Ki, s6, u_tail, u_main, d_yaw, d_pitch, h[i], substeps[i],
+                                            stops[i, 0], stops[i, 1])  # fmt: skip
             if not failed:
                 xi[0], xi[1], xi[2], xi[3], xi[4], xi[5] = s6
             iy, iyr, ip, ipr, it, im = identified.index(code)

@@ -80,6 +80,20 @@ def rk4(code, K, x, u_tail, u_main, q_yaw, q_pitch, h):
     ), failed
 
 
+def advance(code, K, x, u_tail, u_main, q_yaw, q_pitch, h, n, low, high):
+    """The model over one control period: ``n`` RK4 steps of ``h`` with the inputs held, the beam stopped at
+    its mechanical pitch stops [low, high] after each: (x, failed). The identified plant, the lanes and the
+    vector environment advance through this."""
+    failed = False
+    ip = index(code)[2]
+    for _ in range(n):
+        x, failed_now = rk4(code, K, x, u_tail, u_main, q_yaw, q_pitch, h)
+        failed = failed or failed_now
+        if not low <= x[ip] <= high:  # the beam at a stop
+            x = stopped(code, x, low, high)
+    return x, failed
+
+
 def replaced(x, i, v):
     """x with x[i] = v (a 6-tuple)."""
     return (v if i == 0 else x[0], v if i == 1 else x[1], v if i == 2 else x[2], v if i == 3 else x[3],

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+from .bounds import stop
 from .rotor import inverse_moment_curve, moment_curve
 
 PARAMS = ("I1", "I2", "a1", "b1", "a2", "b2", "Mg", "B1_pitch", "B2_pitch", "B1_yaw", "B2_yaw", "Kgy",
@@ -90,6 +91,20 @@ def rk4(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x, h):
         x[5] + h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5]),
         x[6] + h6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6]),
     ), failed
+
+
+def advance(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x, h, n, low, high):
+    """The plant over one control period: ``n`` RK4 steps of ``h`` with the inputs held, the beam stopped at
+    its mechanical pitch stops [low, high] after each (kernels.bounds.stop): (x, failed). The analytic
+    plant, the lanes and the vector environment advance through this."""
+    failed = False
+    for _ in range(n):
+        x, failed_now = rk4(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x, h)
+        failed = failed or failed_now
+        if not low <= x[0] <= high:  # the beam at a stop
+            q, dq = stop(x[0], x[1], low, high)
+            x = (q, dq, x[2], x[3], x[4], x[5], x[6])
+    return x, failed
 
 
 def torque_inputs(P, m_main, m_tail, x):

@@ -33,7 +33,7 @@ from __future__ import annotations
 import functools
 from dataclasses import asdict
 
-from ..kernels import bounds, standard
+from ..kernels import standard
 from ..params import TRMSParams
 from ..schema import ACTUATIONS, FRICTIONS, INPUT_UNITS
 from .base import InitialState, substeps
@@ -118,11 +118,7 @@ class AnalyticPlant:
         P, rotor, friction, vs = self._P, self._rotor_mode, self._friction_code, self.friction_velocity
         u1, u2, d_yaw, d_pitch, h = self._u1, self._u2, self._d_yaw, self._d_pitch, self.physics_step
         low, high = self.pitch_stops
-        for _ in range(n):
-            x, _ = standard.rk4(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, x, h)
-            if not low <= x[0] <= high:  # the beam at a stop (kernels.bounds.stop)
-                x = (*bounds.stop(x[0], x[1], low, high), *x[2:])
-        return x
+        return standard.advance(P, rotor, friction, vs, u1, u2, d_yaw, d_pitch, tuple(x), h, n, low, high)[0]
 
     def disturb(self, yaw_moment: float, pitch_moment: float) -> None:
         self._d_yaw, self._d_pitch = yaw_moment, pitch_moment

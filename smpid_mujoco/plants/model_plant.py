@@ -54,13 +54,8 @@ class ModelPlant:
     def step(self, u_tail: float, u_main: float, dt: float) -> None:
         code, K, h, x = self.code, self.constants, self.physics_step, self._x
         d_yaw, d_pitch = self._d
-        _, ip, _, ipr = self._i
-        low, high = self.pitch_stops
-        for _ in range(substeps(dt, h)):
-            x, _ = identified.rk4(code, K, x, u_tail, u_main, d_yaw, d_pitch, h)  # (math.cos(inf) raises first)
-            if not low <= x[ip] <= high:  # the beam at a stop (kernels.bounds.stop)
-                x = identified.stopped(code, x, low, high)
-        self._x = x
+        low, high = self.pitch_stops  # (math.cos(inf) raises before a failed flag could)
+        self._x = identified.advance(code, K, x, u_tail, u_main, d_yaw, d_pitch, h, substeps(dt, h), low, high)[0]
 
     def observe(self) -> tuple[float, float, float, float]:
         x = self._x
