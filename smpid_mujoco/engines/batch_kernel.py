@@ -17,6 +17,7 @@ import types
 # the law's row per axis and lane (controller.law_row, batch._law_table) and the law itself: kernels/law.py,
 # the serial controller's, compiled below
 from ..kernels import jit
+from ..kernels.actuation import ROW as ACTUATION_ROW
 from ..kernels.bounds import within as _within
 from ..kernels.conditions import SENSORS
 from ..kernels.conditions import axis_moment as _axis_moment
@@ -27,12 +28,15 @@ from ..kernels.identified import rk4 as identified_rk4
 from ..kernels.law import E0, KD, KI, KP, LAW, LM, RI  # noqa: F401 - LAW: the table's columns, re-exported
 from ..kernels.law import gains as _gains
 from ..kernels.law import start as _start
+from ..kernels.mujoco_inputs import STEP
 from ..kernels.mujoco_inputs import inputs as _inputs
 from ..kernels.reference import sample as _sample
+from ..kernels.standard import PARAMS
 from ..kernels.standard import advance as _advance
 from ..kernels.standard import rk4 as _rk4
 from ..kernels.standard import torque_inputs as _torque_inputs
 from ..kernels.step import control as _control
+from ..kernels.unpack import unpacker
 
 _step_control = _control  # the plain function (lanes_for's copies without numba)
 
@@ -58,31 +62,15 @@ COND = SENSORS + (
 ) + MOTORS  # fmt: skip
 DELAY, DISTURBED, MOTOR = COND.index("delay"), COND.index("disturbed"), COND.index(MOTORS[0])  # numba: constants
 
-
-def _motors(k):
-    """A lane's motor stage (MOTORS, the last columns of COND) as a tuple."""
-    return (k[MOTOR], k[MOTOR + 1], k[MOTOR + 2], k[MOTOR + 3], k[MOTOR + 4])
-
-
-def _sensors(k):
-    """A lane's sensors' row (kernels.conditions.SENSORS, the first columns of COND) as a tuple."""
-    return (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11], k[12], k[13])  # SENSORS
-
-
-def _disturbance(k):
-    """A lane's disturbances (COND's dy_step ... disturbed) as kernels.step.control takes them."""
-    d = DELAY + 1
-    return (k[d], k[d + 1], k[d + 2], k[d + 3], k[d + 4], k[d + 5], k[d + 6], k[d + 7], k[DISTURBED])
-
-
-def _constants(a):
-    """A lane's row of the law's table as a tuple: constants numba keeps in registers, where an array
-    row would be read again after every store into the recording (it cannot rule out that they alias)."""
-    return (  # one per LAW column
-        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10],
-        a[11], a[12], a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21],
-        a[22], a[23], a[24], a[25], a[26], a[27], a[28], a[29], a[30], a[31], a[32], a[33],
-    )  # fmt: skip
+# a lane's rows read by name, once, as tuples (kernels.unpack): the conditions' parts, the law's row of
+# constants, the actuation's row, the MuJoCo step's row, the standard model's parameters
+_sensors = unpacker(SENSORS, COND, "sensors")
+_disturbance = unpacker(COND[DELAY + 1 : DISTURBED + 1], COND, "disturbance")  # as kernels.step.control takes it
+_motors = unpacker(MOTORS, COND, "motors")
+_constants = unpacker(LAW, name="law_row")
+_row = unpacker(ACTUATION_ROW, name="actuation_row")
+_step_row = unpacker(STEP, name="step_row")
+_params = unpacker(PARAMS, name="standard_params")
 
 
 def _law_start(law, i):
@@ -93,15 +81,6 @@ def _law_start(law, i):
 
 
 _law_final = _gains  # what a lane keeps of its last row: the gains it used (another controller: its traces)
-
-
-def _row(a):
-    """A lane's row of the actuation table (kernels.actuation.ROW) as a tuple (as _constants)."""
-    return (  # one per ROW column
-        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
-        a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21], a[22], a[23], a[24], a[25], a[26],
-        a[27], a[28], a[29],
-    )  # fmt: skip
 
 
 def _reference(R, times, values, n, t, x1, x2, x3):
@@ -135,8 +114,7 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
     n = P.shape[0]
     for i in range(n):
         p = P[i]
-        pp = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],
-              p[15], p[16], p[17], p[18], p[19], p[20])  # fmt: skip
+        pp = _params(p)
         c, x_law = _law_start(law, i)  # the controller's constants and its state at the start
         psi, dpsi, phi, dphi, tau1, tau2, mr = x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5], x0[i, 6]
         max_angle, max_rate = bounds[i, 0], bounds[i, 1]
@@ -356,14 +334,6 @@ def _write_inputs(i, rotor, S, ut, um, act, a_main, a_tail, pitch, yaw_rate, pit
     qfrc[i, vp] = f_pitch
 
 
-def _step_row(a):
-    """A lane's row of the MuJoCo step table (kernels.mujoco_inputs.STEP) as a tuple (as _constants)."""
-    return (  # one per STEP column
-        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15],
-        a[16], a[17],
-    )  # fmt: skip
-
-
 def _user_compiled(f, home: str):
     """``f`` (a controller's static function) compiled, the functions of its own module that it calls
     compiled with it; without numba, ``f``. Not cached on disk: the lanes compiled around it are copies
@@ -429,12 +399,13 @@ COMPILED = njit is not None
 # the loops are, and the functions they call are the compiled ones bound below (the same functions)
 python_lanes, python_mujoco_controls = _lanes, _mujoco_controls
 if COMPILED:
-    _inputs, _step_row = jit(_inputs), njit(cache=True)(_step_row)
+    _inputs = jit(_inputs)
     _write_inputs = njit(cache=True)(_write_inputs)
     # kernels/standard.py's (their callees compiled with them); the RK4 step inlined: 15 % faster lanes
     _rk4, _torque_inputs = jit(_rk4, inline=True), jit(_torque_inputs)
-    _constants, _row, _record, _sensors, _disturbance, _motors = (
-        njit(cache=True)(f) for f in (_constants, _row, _record, _sensors, _disturbance, _motors)
+    _record = njit(cache=True)(_record)
+    _sensors, _disturbance, _motors, _constants, _row, _step_row, _params = (
+        jit(f) for f in (_sensors, _disturbance, _motors, _constants, _row, _step_row, _params)
     )
     _gains, _start = jit(_gains), jit(_start)
     _law_final = _gains

@@ -24,11 +24,17 @@ import numpy as np
 from gymnasium.vector.utils import batch_space
 
 from ..engines.batch import condition_row
-from ..engines.batch_kernel import COND, DELAY, DISTURBED, MOTOR, REF
+from ..engines.batch_kernel import COND, DELAY, DISTURBED, MOTORS, REF
 from ..errors import InputError
 from ..kernels import conditions, episode, identified, jit, reference, standard
 from ..kernels.bounds import within
+from ..kernels.unpack import unpacker
 from .trms import TRMSEnv
+
+# a lane's rows read by name (kernels.unpack): the conditions' sensors and motors, the standard model's parameters
+sensors = unpacker(conditions.SENSORS, COND, "sensors")
+motors = unpacker(MOTORS, COND, "motors")
+standard_params = unpacker(standard.PARAMS, name="standard_params")
 
 AXES = ("yaw", "pitch")
 
@@ -50,15 +56,15 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
         code = model[i]
         k = cond[i]
         r = rate_state[i]  # TRMSEnv.step: the observer predicts this step (no commanded acceleration declared)
-        S = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11], k[12], k[13])  # SENSORS
+        S = sensors(k)
         ys, ps = conditions.advance(S, (r[0, 0], r[0, 1], r[0, 2]), (r[1, 0], r[1, 1], r[1, 2]), 0.0, 0.0)
         r[0, 0], r[0, 1], r[0, 2] = ys
         r[1, 0], r[1, 1], r[1, 2] = ps
         a_tail, a_main, u_tail, u_main = episode.voltages(actions[i, 0], actions[i, 1], limits[i, 0], limits[i, 1])
         if k[DELAY] > 0.0:  # conditions.Delay
             u_tail, u_main, head[i] = conditions.delayed(line[i, : 2 * int(k[DELAY])], head[i], u_tail, u_main)
-        m = MOTOR  # the DAC and the motors' dead zone (conditions.MotorInputs; zeros: the commands)
-        u_tail, u_main = conditions.motor_inputs((k[m], k[m + 1], k[m + 2], k[m + 3], k[m + 4]), u_tail, u_main)
+        # the DAC and the motors' dead zone (conditions.MotorInputs; zeros: the commands)
+        u_tail, u_main = conditions.motor_inputs(motors(k), u_tail, u_main)
         step = n[i]
         d_yaw = d_pitch = 0.0
         if k[DISTURBED] != 0.0:  # conditions.Disturbance
@@ -68,8 +74,7 @@ def step_lanes(active, actions, model, P, K, rest, friction, vs, dt, h, substeps
         xi = x[i]
         if code == 0:  # AnalyticPlant.step, rotor actuation
             p = P[i]
-            pp = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14],
-                  p[15], p[16], p[17], p[18], p[19], p[20])  # fmt: skip
+            pp = standard_params(p)
             s7 = (xi[0], xi[1], xi[2], xi[3], xi[4], xi[5], xi[6])
             s7, failed = standard.advance(pp, True, friction[i], vs[i], u_main, u_tail, d_yaw, d_pitch, s7, h[i],
                                           substeps[i], stops[i, 0], stops[i, 1])  # fmt: skip
