@@ -209,3 +209,49 @@ def test_the_import_graph_has_no_cycle():
         if m not in state:
             visit(m, [m])
     assert not cycles, cycles
+
+
+NEW_MODEL_PROBE = """
+import json
+from smpid_mujoco.engines.batch import run_batch
+from smpid_mujoco.engines.loop import simulate
+from smpid_mujoco.scenarios import load
+from smpid_mujoco.trms import MODELS
+out = {"models": list(MODELS)}
+for m in ("tastemirov2017", "twin2017"):
+    s = load("trms-rotor-models", [{"plant": {"kind": "analytic", "model": m}, "controller": {"model": {"name": m}},
+                                    "run": {"duration": 0.5}}])
+    out[m] = [float(v) for v in simulate(s)["yaw"][-3:]] + [float(run_batch([s], kernel="python")[0]["yaw"][-1])]
+print(json.dumps(out))
+"""
+
+
+def test_a_new_model_is_its_files_and_one_registry_line(tmp_path):
+    """docs/architecture.md's claim, tried: a copy of the package given a twin of tastemirov2017 under
+    another name — its kernel and trms files (copies, renamed), its name in kernels/identified.NAMES and in
+    trms.NAMES, nothing else — runs it on the analytic plant and as a lane, as the controller's belief too,
+    with tastemirov2017's numbers bit for bit."""
+    import json
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    copy = tmp_path / "smpid_mujoco"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(copy / "kernels" / "tastemirov2017.py", copy / "kernels" / "twin2017.py")
+    text = (copy / "trms" / "tastemirov2017.py").read_text()
+    (copy / "trms" / "twin2017.py").write_text(text.replace("tastemirov2017", "twin2017"))
+    for registry, names in (("kernels/identified.py", '("rotondo2013", "tastemirov2017")'),
+                            ("trms/__init__.py", '("standard", "rotondo2013", "tastemirov2017")')):  # fmt: skip
+        path = copy / registry
+        source = path.read_text()
+        assert source.count(f"NAMES = {names}") == 1, registry
+        path.write_text(source.replace(f"NAMES = {names}", f'NAMES = {names[:-1]}, "twin2017")'))
+    env = {**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_DISABLE_JIT": "1"}
+    r = subprocess.run([sys.executable, "-c", NEW_MODEL_PROBE], capture_output=True, text=True, env=env, timeout=600,
+                       cwd=tmp_path)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert "twin2017" in out["models"]
+    assert out["twin2017"] == out["tastemirov2017"] and out["twin2017"][-1] == out["twin2017"][-2]

@@ -12,14 +12,16 @@ estimate of the model's state, the body measured and the rotors integrated, goes
 from __future__ import annotations
 
 import math
+from importlib import import_module
 
-from . import rotondo2013, tastemirov2017
 from .bounds import stop
 
-# the identified models' kernels, in code order (1, 2, ...): a new identified model is its kernel module,
-# with the interface below, and one entry here
-MODELS = (rotondo2013, tastemirov2017)
-CODES = {m.__name__.rsplit(".", 1)[1]: code for code, m in enumerate(MODELS, start=1)}
+# the identified models' kernels, by module name, in code order (1, 2, ...): a new identified model is its
+# kernel module of this package, with the interface below, and its name in this line
+NAMES = ("rotondo2013", "tastemirov2017")
+MODELS = tuple(import_module(f".{n}", __package__) for n in NAMES)
+globals().update(zip(NAMES, MODELS))  # (the dispatch below calls each by its module's name)
+CODES = {n: code for code, n in enumerate(NAMES, start=1)}
 
 # the interface every identified model's kernel has: name -> (its arguments after the code, what it gives)
 INTERFACE = {

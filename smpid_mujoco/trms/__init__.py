@@ -9,11 +9,14 @@ on real machines (issue 10) join it here, one module each.
 
 from __future__ import annotations
 
-from .base import Model
-from .rotondo2013 import ROTONDO2013
-from .standard import STANDARD
-from .tastemirov2017 import TASTEMIROV2017
+from importlib import import_module
 
-MODELS: dict[str, Model] = {m.name: m for m in (STANDARD, ROTONDO2013, TASTEMIROV2017)}
+from .base import Model
+
+# the models' registry: each module of this package named here defines MODEL (a Model). A new TRMS model is
+# its kernel (kernels/<name>.py; an identified one also a line of kernels/identified.MODELS), its module
+# here, and its name in this line (docs/architecture.md)
+NAMES = ("standard", "rotondo2013", "tastemirov2017")
+MODELS: dict[str, Model] = {m.name: m for m in (import_module(f".{n}", __name__).MODEL for n in NAMES)}
 
 __all__ = ["MODELS", "Model"]

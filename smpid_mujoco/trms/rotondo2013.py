@@ -251,3 +251,5 @@ ROTONDO2013 = Model(
     kernel=CODE,
     constants=constants,
 )
+
+MODEL = ROTONDO2013  # (trms.NAMES: the registry reads each module's MODEL)

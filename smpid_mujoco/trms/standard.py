@@ -34,3 +34,5 @@ STANDARD = Model(
     inertias=lambda p, pitch: (p.I2, p.I1),
     voltage_limits=lambda p: (p.u_max, p.u_max),
 )
+
+MODEL = STANDARD  # (trms.NAMES: the registry reads each module's MODEL)

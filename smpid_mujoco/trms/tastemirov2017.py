@@ -170,3 +170,5 @@ TASTEMIROV2017 = Model(
     constants=constants,
     lever_arms=lambda p: (p.lm, p.lt),
 )
+
+MODEL = TASTEMIROV2017  # (trms.NAMES: the registry reads each module's MODEL)
