@@ -23,8 +23,9 @@ of its variants (smpid, fixed-gains, smc, boundary-layer) or the PID on both axe
 feed-forwards, motor-lag compensation and prefilters, every reference waveform (set-points and their
 steps, sine, square, triangle, csv), and every real-machine condition (encoders, measurement noise, each
 rate estimator, the delay, disturbances: kernels/conditions.py, the serial loop's own functions, the
-noise streams drawn by the serial run's own objects). Not yet: the identified models (rotondo2013,
-tastemirov2017) — they run serially; on MuJoCo (:func:`mujoco_batchable`) not yet the conditions.
+noise streams drawn by the serial run's own objects), on every TRMS model's analytic plant, with any
+kernel-form controller (control/interface.py: batch_kernel.lanes_for) as well as the law's family. On
+MuJoCo (:func:`mujoco_batchable`): the standard model and the law's family.
 A lane
 returns the columns the campaign's metrics and verdict read, as a :class:`~smpid_mujoco.trajectory.Trajectory`:
 t, the angles, their references, the inputs applied and the saturation flags per row, and the gains of
