@@ -19,9 +19,9 @@ does not advance while the axis's motor saturates (conditional integration). Wri
 
 On the voltage-limited TRMS the motors' lags (about 1 s for the main motor) are dynamics the sliding
 variable does not see, and the loop settles into a limit cycle rather than at zero (the chattering of
-continuous sliding modes with actuator dynamics: Boiko & Fridman, IEEE TAC 50, 2005); the defaults (C =
-0.5 rad/s^3, c = 1.5 1/s: the best of a small grid on trms-rotor over the three models and both plants,
-docs/controllers.md) keep it within 0.1 rad.
+continuous sliding modes with actuator dynamics: Boiko & Fridman, IEEE TAC 50, 2005); with the defaults
+(C = 0.5 rad/s^3, c = 1.5 1/s, chosen by hand on trms-rotor) both angles end within 0.1 rad of their
+set-points after 20 s on the three models and both plants (tests/test_standard_controllers.py).
 """
 
 from __future__ import annotations
