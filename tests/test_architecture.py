@@ -228,8 +228,8 @@ print(json.dumps(out))
 
 def test_a_new_model_is_its_files_and_one_registry_line(tmp_path):
     """docs/architecture.md's claim, tried: a copy of the package given a twin of tastemirov2017 under
-    another name — its kernel and trms files (copies, renamed), its name in kernels/identified.NAMES and in
-    trms.NAMES, nothing else — runs it on the analytic plant and as a lane, as the controller's belief too,
+    another name — its kernel and trms files (copies, renamed) and its name in kernels/identified.NAMES,
+    nothing else — runs it on the analytic plant and as a lane, as the controller's belief too,
     with tastemirov2017's numbers bit for bit."""
     import json
     import os
@@ -242,12 +242,10 @@ def test_a_new_model_is_its_files_and_one_registry_line(tmp_path):
     shutil.copy(copy / "kernels" / "tastemirov2017.py", copy / "kernels" / "twin2017.py")
     text = (copy / "trms" / "tastemirov2017.py").read_text()
     (copy / "trms" / "twin2017.py").write_text(text.replace("tastemirov2017", "twin2017"))
-    for registry, names in (("kernels/identified.py", '("rotondo2013", "tastemirov2017")'),
-                            ("trms/__init__.py", '("standard", "rotondo2013", "tastemirov2017")')):  # fmt: skip
-        path = copy / registry
-        source = path.read_text()
-        assert source.count(f"NAMES = {names}") == 1, registry
-        path.write_text(source.replace(f"NAMES = {names}", f'NAMES = {names[:-1]}, "twin2017")'))
+    path, names = copy / "kernels" / "identified.py", '("rotondo2013", "tastemirov2017")'
+    source = path.read_text()
+    assert source.count(f"NAMES = {names}") == 1
+    path.write_text(source.replace(f"NAMES = {names}", f'NAMES = {names[:-1]}, "twin2017")'))
     env = {**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_DISABLE_JIT": "1"}
     r = subprocess.run([sys.executable, "-c", NEW_MODEL_PROBE], capture_output=True, text=True, env=env, timeout=600,
                        cwd=tmp_path)  # fmt: skip

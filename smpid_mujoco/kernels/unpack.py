@@ -6,7 +6,8 @@ kernels.actuation.ROW, kernels.conditions.SENSORS, kernels.mujoco_inputs.STEP, k
 the conditions' columns) once, as a tuple, at the start of a lane. :func:`unpacker` writes that function
 from the row's column names — ``unpacker(SENSORS, COND)`` reads the sensors' columns of the conditions'
 row — in place of a tuple of indices typed out per row. The function is compiled from this file's name,
-so numba caches it as one of this module's.
+so numba caches it as one of this module's. Each row's columns, with their units and sources, are the
+tables of docs/rows.md.
 """
 
 from __future__ import annotations

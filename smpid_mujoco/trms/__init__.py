@@ -11,12 +11,13 @@ from __future__ import annotations
 
 from importlib import import_module
 
+from ..kernels import identified
 from .base import Model
 
-# the models' registry: each module of this package named here defines MODEL (a Model). A new TRMS model is
-# its kernel (kernels/<name>.py; an identified one also a line of kernels/identified.MODELS), its module
-# here, and its name in this line (docs/architecture.md)
-NAMES = ("standard", "rotondo2013", "tastemirov2017")
+# the models' registry: each module of this package named here defines MODEL (a Model) — the standard model,
+# then the identified models, whose one line of names is kernels/identified.NAMES (a new identified model is
+# its kernel kernels/<name>.py, its module here of the same name, and its name in that line: docs/architecture.md)
+NAMES = ("standard", *identified.NAMES)
 MODELS: dict[str, Model] = {m.name: m for m in (import_module(f".{n}", __name__).MODEL for n in NAMES)}
 
 __all__ = ["MODELS", "Model"]
