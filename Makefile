@@ -74,10 +74,11 @@ fit-coverage: $(VENV)/.installed-test
 estimators: $(VENV)/.installed
 	$(BIN)/python scripts/estimators.py --grid --out results/estimators.md
 
-# Lint, the wheel installed into a fresh venv and run from an empty directory, then the suite.
+# Lint, the wheel installed into a fresh venv and run from an empty directory, then the suite on every core
+# (pytest-xdist: the tests share no file, port or cache entry that two workers could fight over).
 test: lint $(VENV)/.installed-test
 	bash scripts/wheel_smoke.sh $(BIN)/python $(LOCK)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check .
