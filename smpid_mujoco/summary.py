@@ -12,6 +12,9 @@ With e = ref - angle over the recorded rows (t_n = n*dt, rectangle rule):
 - rms_control, peak_control: of the plant input actually applied to the axis
   (u_tail for yaw, u_main for pitch), in the actuation's unit
 - chattering: sign changes of that input per second of run
+- total_variation: sum |u[n+1] - u[n]| of that input per second of run (the input's total variation rate:
+  chattering's size, not only its count)
+- saturated_fraction: the fraction of rows in which that axis's actuator saturated (sat_tail, sat_main)
 - final gains kp, kd, ki (None in an open-loop replay)
 """
 
@@ -25,6 +28,7 @@ from .errors import InputError
 from .trajectory import Trajectory
 
 AXES = (("yaw", "u_tail"), ("pitch", "u_main"))
+SATURATION = {"u_tail": "sat_tail", "u_main": "sat_main"}  # the column that says an input saturated
 METRICS = (
     "final_error",
     "max_error_last_1s",
@@ -35,6 +39,8 @@ METRICS = (
     "rms_control",
     "peak_control",
     "chattering",
+    "total_variation",
+    "saturated_fraction",
     "kp",
     "kd",
     "ki",
@@ -77,6 +83,8 @@ def axis_metrics(tr: Trajectory, axis: str, control: str) -> dict:
         "rms_control": float(np.sqrt(np.mean(u * u))),
         "peak_control": float(np.max(np.abs(u))),
         "chattering": float(np.count_nonzero(signs[1:] != signs[:-1]) / duration),
+        "total_variation": float(np.sum(np.abs(np.diff(u))) / duration),
+        "saturated_fraction": float(np.mean(tr[SATURATION[control]] != 0)),
         "kp": _none_if_nan(tr[f"kp_{axis}"][-1]),
         "kd": _none_if_nan(tr[f"kd_{axis}"][-1]),
         "ki": _none_if_nan(tr[f"ki_{axis}"][-1]),
@@ -109,6 +117,8 @@ def format_table(metrics: dict[str, dict], input_unit: str) -> str:
         "rms_control": input_unit,
         "peak_control": input_unit,
         "chattering": "1/s",
+        "total_variation": f"{input_unit}/s",
+        "saturated_fraction": "",
         "kp": "",
         "kd": "",
         "ki": "",

@@ -9,9 +9,11 @@ from smpid_mujoco.summary import summary
 from smpid_mujoco.trajectory import Trajectory
 
 
-def trajectory(t, dt, yaw, yaw_ref, u_tail, pitch=None, pitch_ref=None, u_main=None) -> Trajectory:
+def trajectory(t, dt, yaw, yaw_ref, u_tail, pitch=None, pitch_ref=None, u_main=None, sat_tail=None) -> Trajectory:
     zeros = np.zeros_like(t)
     arrays = {
+        "sat_tail": zeros if sat_tail is None else sat_tail,
+        "sat_main": zeros,
         "t": t,
         "yaw": yaw,
         "yaw_ref": yaw_ref,
@@ -76,9 +78,36 @@ def test_control_effort_and_chattering_of_known_signals():
     assert m["pitch"]["chattering"] == pytest.approx(crossings / T, rel=1e-12)
     assert m["pitch"]["chattering"] == pytest.approx(2 * f, rel=1e-2)
     assert m["pitch"]["kp"] is None  # NaN gains (an open-loop replay) are reported as absent
+    # total variation per second: a sine of amplitude a travels 4a a period (f periods a second); the
+    # square wave 2 at each of its crossings (the samples miss the sine's peaks: (pi f dt)^2 / 2 = 2.4e-4 of it)
+    assert m["yaw"]["total_variation"] == pytest.approx(4 * a * f, rel=4e-4)
+    assert m["pitch"]["total_variation"] == pytest.approx(2 * crossings / T, rel=1e-12)
+
+
+def test_the_saturated_fraction_is_the_share_of_rows_saturated():
+    sat = (t >= 2.5).astype(float)  # saturated over the last three quarters of the run
+    m = summary(trajectory(t, DT, np.zeros_like(t), np.zeros_like(t), np.zeros_like(t), sat_tail=sat))
+    assert m["yaw"]["saturated_fraction"] == 0.75 and m["pitch"]["saturated_fraction"] == 0.0
 
 
 def test_no_rows_give_no_numbers():
     empty = np.zeros(0)
     m = summary(trajectory(empty, DT, empty, empty, empty))
     assert all(v is None for v in m["yaw"].values())
+
+
+def test_the_judge_settles_where_both_errors_stay_inside_the_tolerance_and_doubles_it():
+    from smpid_mujoco.campaign.run import judge
+    from smpid_mujoco.campaign.spec import Success
+
+    e = 0.1 * np.exp(-t / TAU)  # yaw's error; pitch on its reference throughout
+    tr = trajectory(t, DT, 1.0 - e, np.ones_like(t), np.zeros_like(t))
+    # |e| <= 0.01 from tau ln 10 on (the first sample there); 0.02 from tau ln 5
+    v = judge(tr, Success(tolerance=0.01, settle_by=1.0, unsaturated_last=0.0), T)
+    assert v["settling_time"] == pytest.approx(math.ceil(TAU * math.log(10.0) / DT) * DT, abs=1e-12)
+    # from 1 s on the worst error is 0.1 exp(-2) = 0.0135: outside 0.01, inside twice it
+    assert v["max_error_after_settle"] == pytest.approx(0.1 * math.exp(-1.0 / TAU), rel=1e-12)
+    assert (v["success"], v["success_2x"]) == (False, True)
+    tr.meta["diverged"] = {"time": 5.0, "reason": "left its bounds"}
+    v = judge(tr, Success(tolerance=0.01, settle_by=1.0, unsaturated_last=0.0), T)
+    assert (v["success"], v["success_2x"], v["settling_time"]) == (False, False, None)
