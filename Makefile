@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 LOCK   ?= constraints.txt
 PIN    := $(if $(LOCK),-c $(LOCK))
 
-.PHONY: demo test paper conditions study fair-study lab-rotor fit-coverage estimators lint mutants lock clean
+.PHONY: demo test paper conditions study fair-study lab-rotor fit-coverage estimators bench bench-tasks lint mutants lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -66,6 +66,14 @@ lab-rotor: $(VENV)/.installed-test
 	$(BIN)/python scripts/lab_rotor.py --out results/lab_rotor
 
 # How often fit's 95 % intervals hold a known truth, both plants, ten noise seeds: results/fit_coverage.md
+# The benchmark (docs/bench.md): every built-in controller tuned by one protocol on every task, three seeds
+bench: $(VENV)/.installed-test
+	$(BIN)/smpid-mujoco bench --out results/bench
+
+# The benchmark's tasks as campaign files (campaigns/bench/), written from smpid_mujoco/bench/tasks.py
+bench-tasks: $(VENV)/.installed-test
+	$(BIN)/python scripts/bench_tasks.py
+
 fit-coverage: $(VENV)/.installed-test
 	$(BIN)/python scripts/fit_coverage.py --out results
 

@@ -223,6 +223,27 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--cases", type=int, metavar="N", help="draws per grid point of every campaign (a quick try)")
     t.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
 
+    b = sub.add_parser("bench", help="every controller tuned by one protocol on the benchmark's tasks: a leaderboard")
+    b.add_argument(
+        "--controllers",
+        metavar="A,B,...",
+        help="registered names or package.module:Name (default: every built-in controller)",
+    )
+    b.add_argument("--tasks", metavar="T,...", help="of steps, tracking, disturbance, slow-regulation (default: all)")
+    b.add_argument("--seeds", type=int, default=3, metavar="N", help="optimiser seeds per tuning (default 3)")
+    b.add_argument("--budget", type=int, default=None, metavar="N", help="closed-loop runs per tuning, at most")
+    b.add_argument("--held-out-cases", type=int, default=None, metavar="N", help="fresh draws per model to judge on")
+    b.add_argument(
+        "--cases", type=int, metavar="N", help="training draws per model in place of the tasks' (a quick try)"
+    )
+    b.add_argument(
+        "--out", required=True, metavar="DIR", help="leaderboard.md, leaderboard.png, every tuning (resumed)"
+    )
+    b.add_argument(
+        "--workers", type=int, metavar="N", help="tunings at once, one per worker process (default: one per core)"
+    )
+    b.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
+
     f = sub.add_parser("fit", help="fit a model's parameters to measured open-loop experiments")
     f.add_argument(
         "--inputs",
@@ -657,6 +678,26 @@ def cmd_tune(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    try:
+        import scipy  # noqa: F401 - the optimiser
+
+        from .bench import DEFAULT_BUDGET, DEFAULT_HELD_OUT_CASES, bench
+    except ImportError:
+        raise InputError("bench", "needs scipy: pip install 'smpid-mujoco[campaign]'") from None
+
+    def names(text):
+        return None if text is None else [n.strip() for n in text.split(",") if n.strip()]
+
+    bench(args.out, controllers=names(args.controllers), tasks=names(args.tasks), seeds=args.seeds,
+          budget=DEFAULT_BUDGET if args.budget is None else args.budget,
+          held_out_cases=DEFAULT_HELD_OUT_CASES if args.held_out_cases is None else args.held_out_cases,
+          cases=args.cases, quiet=args.quiet, workers=args.workers)  # fmt: skip
+    if not args.quiet:
+        print(f"results in {args.out}: leaderboard.md, leaderboard.png, tunings/, judged/")
+    return 0
+
+
 def cmd_fit(args) -> int:
     from .fit import fit
     from .fit.report import figure, fitted_scenario_toml, is_fit_figure, markdown
@@ -828,6 +869,8 @@ def main(argv: list[str] | None = None) -> int:
                 return cmd_fit(args)
             if args.command == "tune":
                 return cmd_tune(args)
+            if args.command == "bench":
+                return cmd_bench(args)
             if args.command == "excite":
                 return cmd_excite(args)
             return cmd_scenarios(args)

@@ -130,8 +130,8 @@ LAYERS = [
     ("plants", ["model", "plants", "plants.*"]),
     ("control", ["control", "control.*"]),
     ("engines", ["engines", "engines.*"]),
-    ("applications", ["campaign", "campaign.*", "fit", "fit.*", "envs", "envs.*", "compare", "recording",
-                      "recorder_process", "paper", "figures", "cli", "__main__"]),
+    ("applications", ["campaign", "campaign.*", "bench", "bench.*", "fit", "fit.*", "envs", "envs.*", "compare",
+                      "recording", "recorder_process", "paper", "figures", "cli", "__main__"]),
 ]  # fmt: skip
 
 

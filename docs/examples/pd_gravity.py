@@ -17,16 +17,16 @@ class PDGravity(KernelController):
 
     Options = Options
     signals = (("gravity_term", "rad/s^2"),)
+    tuning = {"controller.options.bandwidth": (0.2, 10.0), "controller.options.damping": (0.2, 3.0)}  # for bench
 
     @staticmethod
     def constants(options, context):
-        w, zeta = options.bandwidth, options.damping
-        g = context.gravity(context.reference.pitch.setpoint) / context.inertias[1]
-        return (w * w, 2.0 * zeta * w, g)
+        w, g = options.bandwidth, context.gravity(context.reference.pitch.setpoint) / context.inertias[1]
+        return (w * w, 2.0 * options.damping * w, g)
 
     @staticmethod
-    def initial(c):
-        return (c[2],)  # the state: the gravity term it adds (constant here)
+    def initial(c):  # the state: the gravity term it adds (constant here)
+        return (c[2],)
 
     @staticmethod
     def output(c, x, t, y, r, d):

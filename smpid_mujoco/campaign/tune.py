@@ -47,7 +47,7 @@ from ..outputs import Output, check_apart
 from ..scenarios import controller_model, scenario_data
 from ..schema import Scenario
 from .report import rate_text
-from .run import run_rows
+from .run import rows_of
 from .spec import Campaign, check_controller_fields, input_files, load_campaign, with_cases
 
 # the fields' defaults without bounds: a decade either side of the base value (a positive number)
@@ -145,26 +145,24 @@ def parse_fields(text: str, campaign: Campaign, option: str = "--fields") -> lis
 
 def evaluate(campaign: Campaign | list[Campaign], values: list[dict]) -> list[tuple[float, float]]:
     """(success rate, cost) of each candidate (a {field: value} dict laid over [set]) on the campaign's
-    runs — or on the runs of several campaigns pooled — all candidates' runs as lanes where they can be
-    (run.run_rows)."""
+    runs — or on the runs of several campaigns pooled — every candidate's runs as lanes of the same batches
+    where they can be (run.rows_of)."""
     campaigns = campaign if isinstance(campaign, list | tuple) else [campaign]
-    out = []
-    for v in values:
-        successes, iae = [], []
+    runs, owners = [], []
+    for j, v in enumerate(values):
         for member in campaigns:
             c = dataclasses.replace(member, fixed={**member.fixed, **v})
-            rows = run_rows(c, range(c.runs), batch=True)  # a run whose scenario breaks a rule: refused, failed
-            successes += [bool(r["success"]) for r in rows]
             worst = _duration(c, member) * math.pi  # the IAE of a run that has none (diverged early, refused)
-            iae += [
-                sum(
-                    worst if r.get(f"{a}.iae") is None or not math.isfinite(r[f"{a}.iae"]) else r[f"{a}.iae"]
-                    for a in AX
-                )  # fmt: skip
-                for r in rows
-            ]
-        out.append((sum(successes) / len(successes), float(np.mean(iae))))
-    return out
+            runs += [(c, k) for k in range(c.runs)]
+            owners += [(j, worst)] * c.runs
+    rows = rows_of(runs, batch=True)  # a run whose scenario breaks a rule: refused, failed
+    successes: list[list[bool]] = [[] for _ in values]
+    iae: list[list[float]] = [[] for _ in values]
+    for r, (j, worst) in zip(rows, owners):
+        successes[j].append(bool(r["success"]))
+        iae[j].append(sum(worst if r.get(f"{a}.iae") is None or not math.isfinite(r[f"{a}.iae"]) else r[f"{a}.iae"]
+                          for a in AX))  # fmt: skip
+    return [(sum(s) / len(s), float(np.mean(e))) for s, e in zip(successes, iae)]
 
 
 AX = ("yaw", "pitch")
@@ -193,6 +191,7 @@ class TuneResult:
     training: dict  # {"base": (success, cost), "tuned": ...}
     held_out: dict
     out: Path
+    stopped: str = "cap"  # "plateau": the plateau rule stopped it; "cap": it ran its budget's generations
 
 
 def _whole(value, option: str, *, none: bool = False) -> int | None:
@@ -218,13 +217,18 @@ def tune(
     quiet: bool = False,
     also: tuple = (),
     cases: int | None = None,
+    start: bool = True,
+    plateau: tuple[float, int] | None = None,
 ) -> TuneResult:
     """Tune ``fields`` of ``campaign`` (and of the ``also`` campaigns, their runs pooled with its) with at
     most ``budget`` runs (module docstring) into ``out``. Everything is checked before the first run: the
     arguments, each field's bounds, that no output is an input, that no pooled campaign is another's twin
     and that no training draws are held-out draws; DIR is another tuning's (refused) unless it was made
     by the same command on the same base scenario with the same code. ``cases``: draws per grid point of
-    every campaign in place of their own (a quick try)."""
+    every campaign in place of their own (a quick try). ``start``: the base values are one of the first
+    generation's candidates (False: the first generation is the Latin hypercube alone — no privileged
+    start, as the bench tunes). ``plateau`` (eps, G): stop once the best objective so far has improved by
+    less than eps over the last G generations (else the budget is the cap); TuneResult.stopped says which."""
     from scipy.optimize import differential_evolution
 
     from .sweep import resolved, versions
@@ -304,18 +308,25 @@ def tune(
     if others:  # (absent without: an earlier tuning's directory still resumes)
         asked["also"] = [c.to_toml_dict() for c in others]
         asked["also_base_scenarios"] = [r["base_scenario"] for r in records[1:]]
+    if not start:
+        asked["start"] = False
+    if plateau is not None:
+        eps, last = plateau
+        if not (isinstance(eps, int | float) and eps >= 0 and isinstance(last, int) and last >= 1):
+            raise InputError("plateau", f"must be (eps >= 0, generations >= 1); got {plateau!r}")
+        asked["plateau"] = [float(eps), last]
     try:
-        _check_asked(out / "tune.json", asked)
+        check_asked(out / "tune.json", asked)
         known = _read_log(log)
         return _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation,
-                     generations, known, reserved, differential_evolution)  # fmt: skip
+                     generations, known, reserved, differential_evolution, start, plateau)  # fmt: skip
     finally:
         for r in reserved.values():
             r.discard()
 
 
 def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation, generations,
-          known, reserved, differential_evolution) -> TuneResult:  # fmt: skip
+          known, reserved, differential_evolution, start=True, plateau=None) -> TuneResult:  # fmt: skip
     log = out / "evaluations.jsonl"
     d = len(fields)
 
@@ -337,11 +348,10 @@ def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, run
         for c, k in zip(candidates, keys):
             if k not in known:
                 todo.setdefault(k, c)  # (two candidates rounded to one integer: evaluated once)
-        fresh = {}
-        for k, c in todo.items():  # one candidate at a time: its runs are one batch, the bar moves per candidate
-            fresh[k] = evaluate(pooled, [c])[0]
-            if bar is not None:
-                bar.update(runs)
+        # the generation's new candidates together: their runs fill the batches (lanes), the bar moves per generation
+        fresh = dict(zip(todo, evaluate(pooled, list(todo.values())))) if todo else {}
+        if bar is not None:
+            bar.update(runs * len(todo))
         scores = []
         try:
             with open(log, "a") as fh:
@@ -364,39 +374,54 @@ def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, run
     # the base values are one of the first generation's candidates (where inside the bounds): the tuned
     # values are then never worse than the base on the training draws
     inside = all(fl.low <= fl.base <= fl.high for fl in fields)
-    x0 = [fl.unit(fl.base) for fl in fields] if inside else None
+    x0 = [fl.unit(fl.base) for fl in fields] if inside and start else None
+    best: list[float] = []  # the best objective so far after each generation
+
+    def generation_done(intermediate_result) -> bool:
+        best.append(float(intermediate_result.fun))
+        return plateau is not None and plateaued(best, *plateau)
+
     try:
         result = differential_evolution(
             f, [(0.0, 1.0)] * d, popsize=max(1, per_generation // d), maxiter=generations - 1, rng=seed,
             vectorized=True, updating="deferred", polish=False, tol=0.0, init="latinhypercube", x0=x0,
+            callback=generation_done,
         )  # fmt: skip
     finally:
         if bar is not None:
             bar.close()
+    stopped = "plateau" if plateau is not None and result.nit < generations - 1 else "cap"
     tuned = best_of(evaluations)  # the best evaluated (DE's own best is among them)
     base_values = {fl.name: fl.base for fl in fields}
     fresh_draws = [dataclasses.replace(c, seed=c.seed + held_out_seed - campaign.seed) for c in pooled]
     training = dict(zip(("base", "tuned"), evaluate(pooled, [base_values, tuned])))
     held_out = dict(zip(("base", "tuned"), evaluate(fresh_draws, [base_values, tuned])))
     reserved["tuned.toml"].write_text(_tuned_toml(campaign, tuned))
-    res = TuneResult(fields, tuned, evaluations, training, held_out, out)
+    res = TuneResult(fields, tuned, evaluations, training, held_out, out, stopped)
     reserved["report.md"].write_text(report(res, pooled, held_out_seed, per_generation, result.nit))
     return res
 
 
-def _check_asked(path: Path, asked: dict) -> None:
-    """A tuning resumed into DIR must be the same tuning (its evaluations would answer another question)."""
+def plateaued(best: list[float], eps: float, last: int) -> bool:
+    """The plateau rule on the best objective so far after each generation: it improved by less than
+    ``eps`` over the last ``last`` generations."""
+    return len(best) > last and best[-1 - last] - best[-1] < eps
+
+
+def check_asked(path: Path, asked: dict, what: str = "tuning") -> None:
+    """A tuning (or a bench: ``what``) resumed into DIR must be the same one (its records would answer
+    another question): ``path`` holds what was asked; written here the first time."""
     text = json.dumps(asked, sort_keys=True, indent=1, default=str)
     if path.exists():
         try:
             previous = json.loads(path.read_text())
         except (OSError, ValueError) as exc:
-            raise InputError("--out", f"{path} cannot be read as a tuning's record ({exc}); remove {path.parent} "
+            raise InputError("--out", f"{path} cannot be read as a {what}'s record ({exc}); remove {path.parent} "
                              "to start over, or give another directory") from None  # fmt: skip
         if previous != json.loads(text):
             differs = sorted(k for k in set(previous) | set(asked) if previous.get(k) != json.loads(text).get(k))
-            raise InputError("--out", f"{path.parent} holds another tuning ({', '.join(differs)} differ: see its "
-                             "tune.json); give another directory, or remove it to start over")  # fmt: skip
+            raise InputError("--out", f"{path.parent} holds another {what} ({', '.join(differs)} differ: see its "
+                             f"{path.name}); give another directory, or remove it to start over")  # fmt: skip
         return
     _write(path, text)
 
@@ -470,7 +495,8 @@ def report(r: TuneResult, pooled: list[Campaign], held_out_seed: int, per_genera
         "",
         f"Base scenario `{campaign.base if isinstance(campaign.base, str) else campaign.base.name}`, {runs} runs "
         f"per evaluation (seed {campaign.seed}{also}); differential evolution, {per_generation} candidates × "
-        f"{generations + 1} generations = {len(r.evaluations)} evaluations, {len(r.evaluations) * runs} runs.",
+        f"{generations + 1} generations = {len(r.evaluations)} evaluations, {len(r.evaluations) * runs} runs"
+        + (" (stopped on the plateau rule)." if r.stopped == "plateau" else "."),
         "",
         "| field | base | tuned | bounds |",
         "|---|---|---|---|",

@@ -191,12 +191,23 @@ def _both(names) -> tuple[str, ...]:
     return tuple(f"{axis}.{n}" for axis in ("yaw", "pitch") for n in names)
 
 
+def _tuning(bounds: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
+    """The same bounds on both axes' fields (the bench's tuning space, Controller.tuning)."""
+    return {f"controller.{axis}.{n}": b for axis in ("yaw", "pitch") for n, b in bounds.items()}
+
+
+# the sliding-mode family's tuning space: the surface's slope, the switching gain and the boundary layer on
+# each axis — the same fields for every member, so that two members' difference is their one change
+_SURFACE = _tuning({"lam": (0.1, 10.0), "k": (0.01, 5.0), "boundary_layer": (0.01, 2.0)})
+
+
 class _LawOnBothAxes(Controller):
     """One axis controller of :func:`make_axis_controller` per axis (yaw: the tail motor, pitch: the main),
     each from its axis table ([controller.yaw], [controller.pitch]); its traces are the law's columns."""
 
     variant = "smpid"
     signals = LAW_SIGNALS
+    tuning = _SURFACE
 
     def __init__(self, options, context):
         super().__init__(options, context)
@@ -253,3 +264,4 @@ class PoleplacementPID(_LawOnBothAxes):
 
     variant = "pid"
     reads = _both(_PID_ONLY + ("conditional_integration", "disturbance_feedforward"))
+    tuning = _tuning({"pid_bandwidth": (0.1, 10.0), "pid_plant_damping": (0.0, 10.0)})

@@ -124,13 +124,16 @@ class Controller:
     ``smpid_mujoco.config.setting``: unit, meaning, range), ``commands`` ("acceleration" or "voltage"),
     ``signals`` ((name, unit), ...: what :meth:`traces` returns), ``reads`` (the fields of [controller] it
     reads besides its options, e.g. "yaw.lam"; a commands-acceleration controller reads the actuation's
-    feed-forwards too). A field set on the command line or by a campaign that the controller does not
+    feed-forwards too), ``tuning`` (the settings ``smpid-mujoco bench`` tunes: scenario field ->
+    (low, high), e.g. {"controller.options.gain": (0.1, 10.0)}; a bound pair spanning more than a decade is
+    searched on a log scale). A field set on the command line or by a campaign that the controller does not
     read is refused (exit 2)."""
 
     Options: type = NoOptions
     commands = "acceleration"
     signals: tuple[tuple[str, str], ...] = ()
     reads: tuple[str, ...] = ()
+    tuning: dict[str, tuple[float, float]] = {}
     kernel = False
 
     def __init__(self, options, context: Context):
@@ -162,12 +165,14 @@ class KernelController:
 
     numba compiles them for the lanes (so: only what numba's nopython mode takes: math, tuples, floats,
     ifs and loops); serially :class:`KernelRun` calls the same functions, so lanes equal serial runs bit
-    for bit."""
+    for bit. Class attributes as :class:`Controller`'s (``Options``, ``commands``, ``signals``, ``reads``,
+    ``tuning``)."""
 
     Options: type = NoOptions
     commands = "acceleration"
     signals: tuple[tuple[str, str], ...] = ()
     reads: tuple[str, ...] = ()
+    tuning: dict[str, tuple[float, float]] = {}
     kernel = True
 
     @staticmethod

@@ -27,6 +27,9 @@ class LQI(Controller):
     Options = LinearOptions
     commands = "voltage"
     signals = (("E_yaw", "rad*s"), ("E_pitch", "rad*s"))
+    # Bryson's four largest acceptable values (control/linear.py), each over two decades about its default
+    tuning = {"controller.options.angle": (0.005, 0.5), "controller.options.rate": (0.1, 10.0),
+              "controller.options.integral": (0.005, 0.5), "controller.options.voltage": (0.1, 10.0)}  # fmt: skip
 
     def __init__(self, options, context):
         super().__init__(options, context)

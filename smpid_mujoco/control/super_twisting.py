@@ -64,6 +64,8 @@ class SuperTwisting(KernelController):
 
     Options = SuperTwistingOptions
     signals = (("s_yaw", "rad/s"), ("s_pitch", "rad/s"), ("w_yaw", "rad/s^2"), ("w_pitch", "rad/s^2"))
+    tuning = {f"controller.options.{axis}_{n}": b for axis in ("yaw", "pitch")
+              for n, b in (("slope", (0.1, 10.0)), ("bound", (0.01, 10.0)))}  # fmt: skip
 
     @staticmethod
     def constants(options, context):

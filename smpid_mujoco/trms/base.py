@@ -55,6 +55,10 @@ class Model:
     lever_arms: Callable[[object], tuple[float, float]] = lambda p: (p.l_m, p.l_t)
     kernel: int = 0  # kernels.identified.CODES: the model's equations as kernels (0: the standard model's own)
     constants: Callable[[object], tuple[float, ...]] | None = None  # params -> the kernel's constants
+    # the parameters that differ from machine to machine of this model (identified, not measured: inertias,
+    # motor gains, thrust and drag coefficients, frictions, gravity and coupling moments) — what a campaign of
+    # an uncertain machine draws (smpid_mujoco/bench/tasks.py: +-20 %, each keeping its sign); not the geometry
+    uncertain: tuple[str, ...] = ()
 
     @property
     def rotor_state_unit(self) -> str:

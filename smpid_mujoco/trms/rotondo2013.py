@@ -234,6 +234,10 @@ def rest_state(p: Rotondo2013Params, pitch: float, u_tail: float, u_main: float)
     return list(identified.rest_state(CODE, constants(p), pitch, u_tail, u_main))
 
 
+# what differs from machine to machine (Model.uncertain): the identified coefficients, not the geometry or masses
+UNCERTAIN = ("k_1", "k_2", "J_tr", "J_mr", "B_tr", "B_mr", "k_fhp", "k_fhn", "k_fvp", "k_fvn", "k_oh", "k_ov",
+             "k_chp", "k_chn", "k_m", "k_g")  # fmt: skip
+
 ROTONDO2013 = Model(
     name="rotondo2013",
     citation="Rotondo, Nejjari & Puig, Control Engineering Practice 21(6), 2013 "
@@ -250,6 +254,7 @@ ROTONDO2013 = Model(
     thrusts=thrusts,
     kernel=CODE,
     constants=constants,
+    uncertain=UNCERTAIN,
 )
 
 MODEL = ROTONDO2013  # (trms.NAMES: the registry reads each module's MODEL)

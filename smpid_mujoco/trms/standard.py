@@ -33,6 +33,7 @@ STANDARD = Model(
     index={"pitch": 0, "pitch_rate": 1, "yaw": 2, "yaw_rate": 3},
     inertias=lambda p, pitch: (p.I2, p.I1),
     voltage_limits=lambda p: (p.u_max, p.u_max),
+    uncertain=("I1", "I2", "k1", "k2", "B1_pitch", "B1_yaw", "B2_pitch", "B2_yaw", "Mg", "kc"),  # fmt: skip
 )
 
 MODEL = STANDARD  # (trms.NAMES: the registry reads each module's MODEL)

@@ -150,6 +150,10 @@ def rest_state(p: Tastemirov2017Params, pitch: float, u_tail: float, u_main: flo
     return list(identified.rest_state(CODE, constants(p), pitch, u_tail, u_main))
 
 
+# what differs from machine to machine (Model.uncertain): the identified coefficients, not the geometry or masses
+UNCERTAIN = ("kum", "kut", "Ipsi", "Iphi", "Ic", "fvpsi", "fcpsi", "fvphi", "fcphi", "Ctm", "Ctt", "Crm", "Crt", "Cc",
+             "Gz", "Gy", "Hz", "Hy")  # fmt: skip
+
 TASTEMIROV2017 = Model(
     name="tastemirov2017",
     citation="Tastemirov, Lecchini-Visintini & Morales-Viviescas, Control Engineering Practice 66, 2017 "
@@ -169,6 +173,7 @@ TASTEMIROV2017 = Model(
     kernel=CODE,
     constants=constants,
     lever_arms=lambda p: (p.lm, p.lt),
+    uncertain=UNCERTAIN,
 )
 
 MODEL = TASTEMIROV2017  # (trms.NAMES: the registry reads each module's MODEL)
