@@ -104,7 +104,7 @@ def test_the_plateau_rule_stops_the_first_generation_it_holds(tmp_path):
     pooled = small("super-twisting")
     runs, per_generation, eps, last = sum(c.runs for c in pooled), 12, 0.02, 2
     r = tune(pooled[0], fields_of("super-twisting"), 40 * per_generation * runs, tmp_path, quiet=True,
-             also=tuple(pooled[1:]), start=False, plateau=(eps, last),
+             also=tuple(pooled[1:]), start=False, plateau=(eps, last, 0),
              held_out_seed=pooled[0].seed + HELD_OUT_OFFSET)  # fmt: skip
     objectives = [e["objective"] for e in r.evaluations]
     assert len(objectives) % per_generation == 0

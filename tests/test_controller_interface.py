@@ -151,11 +151,12 @@ def test_a_users_kernel_controller_runs_as_lanes_equal_to_its_serial_runs(exampl
 
 
 def test_a_campaign_says_which_controllers_are_not_lanes_before_it_starts(example):
-    """sweep on the default engine: a user's kernel controller goes as lanes (nothing said); LQI (an ordinary
-    class that commands voltages) is said in one line not to be a lane, and its runs are its simulate runs."""
+    """sweep on the default engine: a user's kernel controller and LQI (plain functions that command voltages)
+    go as lanes (nothing said); MPC (an ordinary class) is said in one line not to be a lane, and its runs
+    are its simulate runs."""
     import pyarrow.parquet as pq
 
-    for kind, said in ((KIND, False), ("lqi", True)):
+    for kind, said in ((KIND, False), ("lqi", False), ("mpc", True)):
         (example / "c.toml").write_text(
             'base = "trms-rotor"\ncases = 2\nseed = 1\n[set]\nplant.kind = "analytic"\nrun.duration = 0.5\n'
             f'controller.kind = "{kind}"\n'
@@ -185,17 +186,21 @@ def test_tune_tunes_a_users_controllers_options(example):
     assert result.training["tuned"][0] > result.training["base"][0]
 
 
-def test_super_twistings_lanes_are_its_serial_runs_on_every_model():
-    """The built-in kernel-form controller (its update advances w: a state the lanes carry) as analytic lanes
-    on the three models, compiled: each lane its serial run bit for bit."""
+@pytest.mark.parametrize("kind, carried", [("super-twisting", "w_yaw"), ("lqi", "E_yaw")])
+def test_the_kernel_form_built_ins_lanes_are_their_serial_runs_on_every_model(kind, carried):
+    """The built-in kernel-form controllers (super-twisting's update advances w; LQI commands the voltages,
+    its state the predicted rotors and the integrators) as analytic lanes on the three models under the
+    lab's sensors and a delay, compiled: each lane its serial run bit for bit."""
     from smpid_mujoco.engines.batch import run_batch
 
+    lab = {"encoder_counts_yaw": 4096, "encoder_counts_pitch": 4096, "noise_yaw": 1e-3, "noise_pitch": 1e-3,
+           "rate": "filtered", "delay": 1}  # fmt: skip
     for name in ("standard", "rotondo2013", "tastemirov2017"):
         s = load("trms-rotor", [{"plant": {"kind": "analytic", "model": name}, "run": {"duration": 2.0},
-                                 "controller": {"kind": "super-twisting"}}])  # fmt: skip
+                                 "controller": {"kind": kind}, "sensors": lab}])  # fmt: skip
         (lane,) = run_batch([s])
         serial = simulate(s)
         for column, values in lane.arrays.items():
             expected = serial[column] if len(values) == len(lane) else serial[column][-1:]
             np.testing.assert_array_equal(values, expected, err_msg=f"{name} {column}")
-        assert lane["w_yaw"][0] != 0.0
+        assert lane[carried][-1] != 0.0 and serial.diverged is None

@@ -269,8 +269,8 @@ def test_the_bound_check_compiled_is_the_plain_one_and_refuses_nan():
 
 def test_the_control_step_compiled_is_the_plain_one_bit_for_bit():
     """kernels/step.py's control step — what both lane engines run between plant steps — on random law
-    rows and states, both actuations and an identified model's, sensors (every rate estimator), a delay
-    line and the disturbances on or off. What it computes is held to the serial loop's objects by
+    rows and states, both actuations and an identified model's or none (a controller that commands the
+    voltages), sensors (every rate estimator), a delay line and the disturbances on or off. What it computes is held to the serial loop's objects by
     test_batch.py (every lane equals its serial run)."""
     from smpid_mujoco.control.actuation import make_actuation
     from smpid_mujoco.kernels import step
@@ -303,6 +303,7 @@ def test_the_control_step_compiled_is_the_plain_one_bit_for_bit():
             (0.02, 0.06, 1.0, 1.0, 0.0), (0.0,) * 6, R, (0.1, 0.2, 0.0, 0.0), 1e-3, delay, line, 0, disturbance,
             0.6, (0.3, -0.1), tuple(float(v) for v in rng.normal(0, 0.3, 4)),
             (0.01 * (n % 2), 0.02 * (n % 2), 2.5, 2.0, 0.1 * (n % 3 == 1)),  # the DAC, the dead zone
+            (2.5, 2.0) if n % 7 == 3 else (0.0, 0.0),  # a controller that commands the voltages (held to them)
         )  # fmt: skip
         a = step.control(*args)
         b = control(*args[:17], line_copy, *args[18:])

@@ -108,6 +108,10 @@ def test_the_judge_settles_where_both_errors_stay_inside_the_tolerance_and_doubl
     # from 1 s on the worst error is 0.1 exp(-2) = 0.0135: outside 0.01, inside twice it
     assert v["max_error_after_settle"] == pytest.approx(0.1 * math.exp(-1.0 / TAU), rel=1e-12)
     assert (v["success"], v["success_2x"]) == (False, True)
+    # from 0.7 s on it is 0.1 exp(-1.4) = 0.0247: outside twice the tolerance (inside three times it)
+    v = judge(tr, Success(tolerance=0.01, settle_by=0.7, unsaturated_last=0.0), T)
+    assert v["max_error_after_settle"] == pytest.approx(0.1 * math.exp(-1.4), rel=1e-3)
+    assert (v["success"], v["success_2x"]) == (False, False)
     tr.meta["diverged"] = {"time": 5.0, "reason": "left its bounds"}
     v = judge(tr, Success(tolerance=0.01, settle_by=1.0, unsaturated_last=0.0), T)
     assert (v["success"], v["success_2x"], v["settling_time"]) == (False, False, None)

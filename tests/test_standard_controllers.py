@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from smpid_mujoco.control.interface import make_controller
+from smpid_mujoco.control.linear import LinearDesign
 from smpid_mujoco.engines.loop import simulate
 from smpid_mujoco.linearization import linearize
 from smpid_mujoco.scenarios import load
@@ -81,18 +82,26 @@ def _lqi(name="standard", **extra):
                                 **extra}], strict=False)  # fmt: skip
 
 
+def _design(ctrl) -> LinearDesign:
+    """The design an LQI's constants were made from (control/linear.py), made again from its options."""
+    return LinearDesign(ctrl.options, ctrl.context)
+
+
 def _gains_read_back(ctrl) -> np.ndarray:
     """The controller's feedback matrix as implemented: its voltage's response to a unit deviation of each
     augmented state (measured ones through y, predicted ones through its internal state, integrators)."""
-    g = ctrl.design
+    g = _design(ctrl)
     n = g.A.shape[0]
     r = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     h = 1e-7
 
     def u(dxi):
         ctrl.reset()
-        ctrl.internal = g.x0[g.internal] + dxi[g.internal]
-        ctrl.z = dxi[n:]
+        x = list(ctrl.x)
+        for k, j in enumerate(g.internal):  # the state: the internal states' predictions, then z
+            x[k] = g.x0[j] + dxi[j]
+        x[3], x[4] = dxi[n], dxi[n + 1]
+        ctrl.x = tuple(x)
         m = g.measured
         y = (dxi[m[0]], dxi[m[1]], dxi[m[2]], dxi[m[3]])
         return np.array(ctrl.output(0.0, y, r, (0.0, 0.0)))
@@ -108,7 +117,7 @@ def test_lqis_closed_loop_has_the_eigenvalues_python_control_designed(name):
     signs, the state order and the integrators are the design's."""
     s = _lqi(name)
     ctrl = make_controller(s)
-    g = ctrl.design
+    g = _design(ctrl)
     K = _gains_read_back(ctrl)
     np.testing.assert_allclose(K, g.K, rtol=1e-5, atol=1e-6 * np.max(np.abs(g.K)))
     closed = np.linalg.eigvals(g.Aa - g.Ba @ K)
@@ -132,7 +141,7 @@ def test_lqi_on_the_analytic_plant_follows_its_linear_closed_loop_near_the_trim(
     )  # fmt: skip  (a step)
     tr = simulate(s)
     assert tr.diverged is None
-    g = make_controller(s).design
+    g = _design(make_controller(s))
     n = g.A.shape[0]
     xi = np.zeros(n + 2)
     m = g.measured

@@ -8,8 +8,9 @@ The protocol, the same for every controller (fair by construction):
   bounds alone, for every controller (no controller's defaults are among the candidates);
 - the optimiser is scipy's differential evolution (campaign/tune.py), run with ``seeds`` seeds (0, 1, ...),
   each a tuning of its own, the spread over seeds reported;
-- a tuning stops on the plateau rule — the best objective so far improved by less than PLATEAU_EPS over the
-  last PLATEAU_GENERATIONS generations — or at the budget (the cap, which the leaderboard says was hit);
+- a tuning stops on the plateau rule — after the first PLATEAU_AFTER of its budget, the best objective so
+  far improved by less than PLATEAU_EPS over the last PLATEAU_GENERATIONS generations — or at the budget
+  (the cap, which the leaderboard says was hit);
 - it is trained on the task's training draws (each model's campaign, pooled) and judged on fresh draws
   (the same campaigns at seed + HELD_OUT_OFFSET, ``held_out_cases`` per model) by the criteria of
   :data:`CRITERIA`.
@@ -39,7 +40,10 @@ from ..outputs import Output, json_safe
 from .tasks import TASKS, campaigns
 
 PLATEAU_EPS = 1e-3  # objective units (the failure rate, plus the IAE tie-break worth less than one run)
-PLATEAU_GENERATIONS = 4
+PLATEAU_GENERATIONS = 6
+# the rule applies from this share of the budget's generations on: a first stretch in which nothing succeeds
+# (the objective flat at failure) is not a plateau, and a hard-to-tune controller gets its search
+PLATEAU_AFTER = 1 / 3
 HELD_OUT_OFFSET = 1000  # the held-out draws' seed: each campaign's seed plus this
 DEFAULT_BUDGET = 3000  # closed-loop runs per tuning (the cap)
 DEFAULT_HELD_OUT_CASES = 16  # per model
@@ -123,6 +127,14 @@ def criteria(rows: list[dict], durations: list[float]) -> dict:
     }
 
 
+def plateau_after(fields: str, pooled: list, budget: int) -> int:
+    """The generation from which the plateau rule applies: PLATEAU_AFTER of the budget's (tune's
+    generation: max(5, 3 d) candidates x the pooled campaigns' runs)."""
+    d = len([f for f in fields.split(",") if f])
+    generations = budget // sum(c.runs for c in pooled) // max(5, 3 * d)
+    return int(PLATEAU_AFTER * generations)
+
+
 def judged_path(out: Path, task: str, kind: str, seed: int) -> Path:
     return out / "judged" / task / slug(kind) / f"seed-{seed}.json"
 
@@ -136,7 +148,7 @@ def tune_and_judge(out: Path, task: str, kind: str, seed: int, fields: str, budg
     pooled = task_campaigns(task, kind, cases)
     r = tune(pooled[0], fields, budget, out / "tunings" / task / slug(kind) / f"seed-{seed}", seed=seed,
              held_out_seed=pooled[0].seed + HELD_OUT_OFFSET, quiet=True, also=tuple(pooled[1:]), start=False,
-             plateau=(PLATEAU_EPS, PLATEAU_GENERATIONS))  # fmt: skip
+             plateau=(PLATEAU_EPS, PLATEAU_GENERATIONS, plateau_after(fields, pooled, budget)))  # fmt: skip
     runs = sum(c.runs for c in pooled)
     curve, best = [], math.inf
     for e in r.evaluations:
@@ -189,7 +201,7 @@ def bench(
         raise InputError("--out", f"{out} is not a directory")
     asked = {"controllers": controllers, "tasks": tasks, "seeds": seeds, "budget": budget,
              "held_out_cases": held_out_cases, "cases": cases, "tuning": spaces,
-             "plateau": [PLATEAU_EPS, PLATEAU_GENERATIONS], "versions": versions()}  # fmt: skip
+             "plateau": [PLATEAU_EPS, PLATEAU_GENERATIONS, PLATEAU_AFTER], "versions": versions()}  # fmt: skip
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import CRITERIA, HIGHER_IS_BETTER, PLATEAU_EPS, PLATEAU_GENERATIONS
+from . import CRITERIA, HIGHER_IS_BETTER, PLATEAU_AFTER, PLATEAU_EPS, PLATEAU_GENERATIONS
 from .tasks import TASKS
 
 
@@ -54,9 +54,10 @@ def leaderboard(results: dict, asked: dict) -> str:
         f"settings, from no start (a Latin-hypercube first generation), by differential evolution with "
         f"{seeds} seed{'s' if seeds > 1 else ''}, at most {asked['budget']} closed-loop runs per tuning, "
         f"stopped once the best objective improved by less than {PLATEAU_EPS:g} over {PLATEAU_GENERATIONS} "
-        f"generations; trained on each task's training draws, judged on {asked['held_out_cases']} fresh draws "
-        "per model (the three published models, analytic plants, the lab's sensors, every uncertain "
-        "parameter +-20 %). Each cell: the median over the seeds [their range].",
+        f"generations (from {PLATEAU_AFTER:.0%} of the budget on); trained on each task's training draws, "
+        f"judged on {asked['held_out_cases']} fresh draws per model (the three published models, analytic "
+        "plants, the lab's sensors, every uncertain parameter +-20 %). Each cell: the median over the seeds "
+        "[their range].",
         "",
         "## Overall",
         "",

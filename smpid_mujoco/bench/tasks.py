@@ -13,8 +13,10 @@ its sign (a relative draw: a coupling's sign is fixed on a given machine), the s
 The tasks (the issue's ranges; the 33-220 manual and the identification papers, Rotondo et al. 2013 and
 Tastemirov et al. 2017, show their step responses over these ranges):
 
-- ``steps``: set-point steps, yaw 0 -> 0.6 rad and pitch 0 -> 0.25 rad above rest at 1 s, through the C^2
-  prefilter at 1 rad/s; both within 0.02 rad from 20 s of 30 s.
+- ``steps``: set-point steps from the beam at rest (yaw 0, pitch 0 above rest) to yaw 0.6 rad and pitch
+  0.25 rad, through the C^2 prefilter at 1 rad/s; both within 0.02 rad from 20 s of 30 s. (The set-points
+  hold from t = 0: a linear design made at the set-points is made where the beam is to be, not at rest,
+  where rotondo2013's rotors have no thrust gain.)
 - ``tracking``: both axes at once, yaw a 0.05 Hz sine of 0.3 rad, pitch a 0.1 Hz sine of 0.1 rad about
   0.15 rad (the main rotor's speed swings, and its cross-reaction on yaw with it); within 0.05 rad from
   20 s of 40 s.
@@ -64,11 +66,10 @@ TASKS = {
     t.name: t
     for t in (
         Task(
-            "steps", "set-point steps, yaw 0 -> 0.6 rad and pitch 0 -> 0.25 rad at 1 s, prefiltered at 1 rad/s",
-            {"run.duration": 30.0, "reference.yaw.waveform": "setpoints", "reference.yaw.setpoint": 0.0,
-             "reference.yaw.steps": [[1.0, 0.6]], "reference.yaw.prefilter": 1.0,
-             "reference.pitch.waveform": "setpoints", "reference.pitch.setpoint": 0.0,
-             "reference.pitch.steps": [[1.0, 0.25]], "reference.pitch.prefilter": 1.0},
+            "steps", "set-point steps from rest to yaw 0.6 rad and pitch 0.25 rad, prefiltered at 1 rad/s",
+            {"run.duration": 30.0, "reference.yaw.waveform": "setpoints", "reference.yaw.setpoint": 0.6,
+             "reference.yaw.prefilter": 1.0, "reference.pitch.waveform": "setpoints",
+             "reference.pitch.setpoint": 0.25, "reference.pitch.prefilter": 1.0},
             start=(0.0, 0.0), tolerance=0.02, settle_by=20.0, seed=5100,
         ),
         Task(

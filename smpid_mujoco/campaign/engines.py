@@ -227,9 +227,9 @@ TASK_LANES = 16
 
 def not_lanes(campaign: Campaign) -> str | None:
     """Why some of the campaign's runs cannot be lanes because of the controller they select (one line), or
-    None: the lanes take the paper's law, its variants, the PID and any kernel-form controller that
-    commands accelerations (engines/batch.py: kernel_controller; on MuJoCo the law's family only); any other
-    controller runs serially."""
+    None: the lanes take the paper's law, its variants, the PID and any kernel-form controller
+    (engines/batch.py: kernel_controller; on MuJoCo the law's family only); any other controller runs
+    serially."""
     from ..engines.batch import kernel_controller
     from ..schema import CONTROLLERS
 
@@ -244,8 +244,8 @@ def not_lanes(campaign: Campaign) -> str | None:
     kinds = kinds or {first.controller.kind}
     serial = sorted(k for k in kinds if k not in CONTROLLERS and kernel_controller(k) is None)
     if serial:
-        return (f"controller.kind = {', '.join(serial)} is not a lane (an ordinary class, or one that commands "
-                "voltages): its runs go one by one on the process pool")  # fmt: skip
+        return (f"controller.kind = {', '.join(serial)} is not a lane (an ordinary class, not plain functions): "
+                "its runs go one by one on the process pool")  # fmt: skip
     if first.plant.kind == "mujoco" and any(k not in CONTROLLERS for k in kinds):
         return "a kernel-form controller's MuJoCo runs are not lanes yet: they go one by one on the process pool"
     return None

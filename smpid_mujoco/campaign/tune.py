@@ -218,7 +218,7 @@ def tune(
     also: tuple = (),
     cases: int | None = None,
     start: bool = True,
-    plateau: tuple[float, int] | None = None,
+    plateau: tuple[float, int, int] | None = None,
 ) -> TuneResult:
     """Tune ``fields`` of ``campaign`` (and of the ``also`` campaigns, their runs pooled with its) with at
     most ``budget`` runs (module docstring) into ``out``. Everything is checked before the first run: the
@@ -227,8 +227,9 @@ def tune(
     by the same command on the same base scenario with the same code. ``cases``: draws per grid point of
     every campaign in place of their own (a quick try). ``start``: the base values are one of the first
     generation's candidates (False: the first generation is the Latin hypercube alone — no privileged
-    start, as the bench tunes). ``plateau`` (eps, G): stop once the best objective so far has improved by
-    less than eps over the last G generations (else the budget is the cap); TuneResult.stopped says which."""
+    start, as the bench tunes). ``plateau`` (eps, G, after): from generation ``after`` on, stop once the
+    best objective so far has improved by less than eps over the last G generations (else the budget is
+    the cap); TuneResult.stopped says which."""
     from scipy.optimize import differential_evolution
 
     from .sweep import resolved, versions
@@ -311,10 +312,11 @@ def tune(
     if not start:
         asked["start"] = False
     if plateau is not None:
-        eps, last = plateau
-        if not (isinstance(eps, int | float) and eps >= 0 and isinstance(last, int) and last >= 1):
-            raise InputError("plateau", f"must be (eps >= 0, generations >= 1); got {plateau!r}")
-        asked["plateau"] = [float(eps), last]
+        eps, last, after = plateau
+        if not (isinstance(eps, int | float) and eps >= 0 and isinstance(last, int) and last >= 1
+                and isinstance(after, int) and after >= 0):  # fmt: skip
+            raise InputError("plateau", f"must be (eps >= 0, generations >= 1, after >= 0); got {plateau!r}")
+        asked["plateau"] = [float(eps), last, after]
     try:
         check_asked(out / "tune.json", asked)
         known = _read_log(log)
@@ -379,7 +381,7 @@ def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, run
 
     def generation_done(intermediate_result) -> bool:
         best.append(float(intermediate_result.fun))
-        return plateau is not None and plateaued(best, *plateau)
+        return plateau is not None and len(best) >= plateau[2] and plateaued(best, plateau[0], plateau[1])
 
     try:
         result = differential_evolution(

@@ -3,12 +3,12 @@ with the angles' integrators, the quadratic weights, and the prediction of the s
 
 The design model (linearization.linearize of [controller.model], never the plant's [params]) is the
 discretised x[n+1] = A x[n] + B u[n] in deviations from the trim that holds the beam at the reference's
-set-points at t = 0, with u the motor voltages; python-control's integral action appends
+set-points at t = 0 (a periodic waveform's centre), with u the motor voltages; python-control's integral action appends
 z[n+1] = z[n] + (y[n] - r[n]) for the two angles (control.dlqr(..., integral_action=C)). The weights follow
 Bryson's rule (Bryson & Ho 1975, 5.2): each state's weight is one over the square of its largest acceptable
 value, each input's one over its largest acceptable deviation from the trim. The motors' and rotors'
 states, which the lab's TRMS does not measure, are predicted by the same linear model from the voltages
-applied (they are driven by the voltages alone and are stable, so the prediction does not drift); the
+applied (control/lqi.py: they are driven by the voltages alone and are stable, so the prediction does not drift); the
 angles and rates are the measured ones. A set-point away from the design's is tracked through the
 integrators (the gains are those of the design point).
 """
@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import setting
+from ..errors import InputError
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,11 @@ class LinearOptions:
     )
 
 
+def design_point(axis) -> float:
+    """Where an axis's design is made: its set-point at t = 0, or a periodic waveform's centre."""
+    return axis.offset if axis.waveform in ("sine", "square", "triangle") else axis.setpoint
+
+
 class LinearDesign:
     """The augmented design model, its weights and its LQR (module docstring)."""
 
@@ -45,7 +51,8 @@ class LinearDesign:
         from ..linearization import OUTPUTS, linearize
 
         belief, ref = context.controller.model, context.reference
-        lin = linearize(belief.name, belief.params, pitch=ref.pitch.setpoint, yaw=ref.yaw.setpoint, dt=context.dt)
+        yaw, pitch = design_point(ref.yaw), design_point(ref.pitch)
+        lin = linearize(belief.name, belief.params, pitch=pitch, yaw=yaw, dt=context.dt)
         self.lin, self.dt = lin, context.dt
         d = lin.discrete
         self.A, self.B = np.asarray(d.A), np.asarray(d.B)
@@ -63,24 +70,14 @@ class LinearDesign:
         z = o.integral / self.dt  # z sums the error once per sample: E = dt z
         self.Q = np.diag(np.concatenate([q, [1.0 / z**2, 1.0 / z**2]]))
         self.R = np.eye(2) / o.voltage**2
-        self.K, self.S, self.E = control.dlqr(d, self.Q, self.R, integral_action=self.C_int)
+        try:
+            self.K, self.S, self.E = control.dlqr(d, self.Q, self.R, integral_action=self.C_int)
+        except (np.linalg.LinAlgError, ValueError) as exc:  # e.g. a model whose rotors have no thrust gain at rest
+            raise InputError(
+                "controller.kind",
+                f"= {context.controller.kind}: no LQR at the design point (yaw {yaw:g}, pitch {pitch:g} rad) of "
+                f"the {belief.name} model: {exc}",
+            ) from None
         self.Aa = np.block([[self.A, np.zeros((n, 2))], [self.C_int, np.eye(2)]])
         self.Ba = np.vstack([self.B, np.zeros((2, 2))])
         self.limits = np.array(context.limits)  # (|u_tail|, |u_main|)
-
-    def deviation(self, internal: np.ndarray, y, r) -> np.ndarray:
-        """The state's deviation from the reference: the measured angles and rates less the reference's,
-        the predicted internal states less the trim's."""
-        dx = np.empty(len(self.x0))
-        m = self.measured
-        dx[m[0]], dx[m[1]], dx[m[2]], dx[m[3]] = y[0] - r[0], y[1] - r[3], y[2] - r[1], y[3] - r[4]
-        dx[self.internal] = internal - self.x0[self.internal]
-        return dx
-
-    def predict(self, dx: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """The internal states at the next sample, from this one's deviation and the voltages applied."""
-        nxt = self.A @ dx + self.B @ (u - self.u0)
-        return self.x0[self.internal] + nxt[self.internal]
-
-    def clip(self, u: np.ndarray) -> np.ndarray:
-        return np.clip(u, -self.limits, self.limits)

@@ -12,8 +12,9 @@ Ba du[k]:
 
 condensed to min 1/2 U' H U + f(xi0)' U over U = (du[0], ..., du[N-1]), solved by OSQP (Stellato et al.,
 Math. Prog. Comp. 2020; warm-started from the last solution), and u = u0 + du[0].
-Commands voltages (rotor actuation); runs serially (a QP solver per sample is no lane: said in one line
-when a campaign asks).
+Commands voltages (rotor actuation); the deviation, the prediction of the unmeasured states and the
+integrators are the LQI's own functions (control/lqi.py), the move is the QP's. Runs serially (a QP solver
+per sample is no lane: said in one line when a campaign asks).
 """
 
 from __future__ import annotations
@@ -23,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import setting
-from .linear import LinearOptions
-from .lqi import LQI
+from . import lqi
+from .interface import Controller
+from .linear import LinearDesign, LinearOptions
 
 
 @dataclass(frozen=True)
@@ -32,19 +34,21 @@ class MPCOptions(LinearOptions):
     horizon: int = setting(20, "samples", "the prediction horizon N", ge=1, le=500)
 
 
-class MPC(LQI):
-    """The constrained linear MPC of the module docstring: LQI with the QP's first move for -K xi."""
+class MPC(Controller):
+    """The constrained linear MPC of the module docstring: the LQI with the QP's first move for -K xi."""
 
     Options = MPCOptions
     commands = "voltage"
     signals = (("E_yaw", "rad*s"), ("E_pitch", "rad*s"), ("qp_iterations", "1"))
+    tuning = lqi.LQI.tuning  # the same weights (the horizon is the option's)
 
     def __init__(self, options, context):
         import osqp
         from scipy import sparse
 
-        super().__init__(options, context)  # the design model, its LQR, the state at t = 0
-        g = self.design
+        super().__init__(options, context)
+        self.design = g = LinearDesign(options, context)  # the design model, its LQR
+        self.c = lqi.constants_of(g)
         N, m = options.horizon, 2
         nx = g.Aa.shape[0]
         # xi[k] = Phi[k] xi0 + Gamma[k] U (k = 1..N): the condensed predictions
@@ -64,9 +68,10 @@ class MPC(LQI):
         self.solver = osqp.OSQP()
         self.solver.setup(sparse.csc_matrix(np.triu(H)), np.zeros(N * m), sparse.identity(N * m, format="csc"), low,
                           high, eps_abs=1e-9, eps_rel=1e-9, max_iter=20000, polishing=False, verbose=False)  # fmt: skip
+        self.reset()
 
     def reset(self) -> None:
-        super().reset()
+        self.x = lqi.LQI.initial(self.c)
         self.iterations = 0.0  # (the solver keeps its last solution: the next warm start)
 
     def move(self, xi: np.ndarray) -> np.ndarray:
@@ -78,5 +83,19 @@ class MPC(LQI):
         self.iterations = float(result.info.iter)
         return result.x[:2]
 
+    def output(self, t, y, r, d):
+        g, c, x = self.design, self.c, self.x
+        measured, internal = lqi.deviation(c, x, y, r)
+        xi = np.zeros(g.Aa.shape[0])  # the augmented deviation in the design's order
+        xi[g.measured] = measured
+        xi[g.internal] = internal[: len(g.internal)]
+        xi[-2:] = x[3], x[4]
+        du = self.move(xi)
+        u_tail, u_main, self.x = lqi.move_to(c, x, y, r, measured, internal, c[lqi.U0] + du[0], c[lqi.U0 + 1] + du[1])
+        return u_tail, u_main
+
+    def update(self, saturated_tail, saturated_main):
+        self.x = lqi.LQI.update(self.c, self.x, saturated_tail, saturated_main)
+
     def traces(self):
-        return (*super().traces(), self.iterations)
+        return (*lqi.LQI.traces(self.c, self.x), self.iterations)

@@ -81,12 +81,12 @@ def batchable(scenario: Scenario, kernel: str = "auto") -> bool:
 
 
 def kernel_controller(kind: str) -> type | None:
-    """The class of ``kind`` where it is a KernelController that commands accelerations (its lanes:
+    """The class of ``kind`` where it is a KernelController, commanding accelerations or voltages (its lanes:
     batch_kernel.lanes_for), else None (the law's family has its own rows; the others are no lanes)."""
     from ..registry import load
 
     cls = load(kind)
-    return cls if getattr(cls, "kernel", False) and cls.commands == "acceleration" else None
+    return cls if getattr(cls, "kernel", False) else None
 
 
 def _references(scenarios: list[Scenario], plants, dt: float) -> tuple:
@@ -116,6 +116,10 @@ def _actuation_tables(policies) -> tuple[np.ndarray, np.ndarray]:
     rows, states = [], []
     for p in policies:
         a = p.actuation
+        if a is None:  # a controller that commands the voltages: no actuation step
+            rows.append((0.0,) * len(ACTUATION_ROW))
+            states.append((0.0,) * 4)
+            continue
         standard_model = not isinstance(a, ModelVoltages)
         rows.append(a.row if standard_model else (0.0,) * len(ACTUATION_ROW))
         states.append(a.state if standard_model else (0.0,) * 4)
@@ -244,7 +248,7 @@ def _identified(policies, plants) -> tuple:
     belief_rows = [p.actuation.constants if isinstance(p.actuation, ModelVoltages) else () for p in policies]
     Km = np.zeros((n, max(1, *(len(r) for r in plant_rows))))
     Kb = np.zeros((n, max(1, *(len(r) for r in belief_rows))))
-    xm0, mact = np.zeros((n, 12)), np.zeros((n, 6))
+    xm0, mact = np.zeros((n, 12)), np.zeros((n, 8))
     for i, (policy, plant) in enumerate(zip(policies, plants)):
         if isinstance(plant, ModelPlant):
             model[i], Km[i, : len(plant_rows[i])] = plant.code, plant_rows[i]
@@ -255,6 +259,8 @@ def _identified(policies, plants) -> tuple:
             belief[i], Kb[i, : len(belief_rows[i])] = a.code, belief_rows[i]
             xm0[i, 6:] = a.estimate
             mact[i, :5] = (a.inertia_yaw, a.inertia_pitch, float(a.gravity), float(a.cross_reaction), a.lag)
+        if policy.voltages:  # the controller's own voltages, held to the believed model's limits
+            mact[i, 6:8] = policy.limits
     return model, Km, xm0, belief, Kb, mact
 
 

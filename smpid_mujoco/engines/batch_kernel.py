@@ -109,7 +109,8 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
     analytic plant (plants.model_plant.ModelPlant) in place of the standard model's. belief (lane) the
     controller's model, for an identified one (actuation.ModelVoltages in place of the standard model's
     actuation) Kb (lane, n) its constants, xm0[:, 6:] its initial rotor estimate and mact[:, :5] its
-    inertia_yaw, inertia_pitch, gravity, cross-reaction and lag compensation. stops (lane, 2): the beam's
+    inertia_yaw, inertia_pitch, gravity, cross-reaction and lag compensation, mact[:, 6:8] the voltage limits
+    of a controller that commands voltages (0: it commands accelerations). stops (lane, 2): the beam's
     mechanical pitch stops (kernels.bounds.stop after every substep, as the plants)."""
     n = P.shape[0]
     for i in range(n):
@@ -136,6 +137,7 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
         est = (xm0[i, 6], xm0[i, 7], xm0[i, 8], xm0[i, 9], xm0[i, 10], xm0[i, 11])
         m_act = (mact[i, 0], mact[i, 1], mact[i, 2], mact[i, 3], mact[i, 4])
         m_rest = mact[i, 5]
+        volts = (mact[i, 6], mact[i, 7])  # a controller that commands voltages: its limits (else 0)
         iy_, iyr_, ip_, ipr_, _, _ = _index(code)
         k = cond[i]
         sensors = _sensors(k)
@@ -172,7 +174,7 @@ def _lanes(n_steps, dt, h, substeps, rotor, friction, vs, P, law, x0, refs, boun
             dist_yp = (dist[i, 0, step], dist[i, 1, step]) if disturbed else (0.0, 0.0)
             out = _control(c, x_law, (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp, y_rs, p_rs,
                            believed, Kbl, m_act, est, R, a_s, dt, delay, delay_line, head, disturbance, step * dt,
-                           dist_yp, (yaw, pitch, yaw_rate, pitch_rate), motors)  # fmt: skip
+                           dist_yp, (yaw, pitch, yaw_rate, pitch_rate), motors, volts)  # fmt: skip
             finite, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch = out[:9]
             x_used, x_law, y_rs, p_rs, est, a_s, head = out[9:]
             used = _law_final(c, x_used)  # what this row used (the gains), kept below once the row is
@@ -283,7 +285,7 @@ def _mujoco_controls(
             (cy, cp), _start(cy, cp), (ry, ry_d, ry_dd), (rp, rp_d, rp_dd), conditioned, sensors, noise_yp,
             (rs[0, 0], rs[0, 1], rs[0, 2]), (rs[1, 0], rs[1, 1], rs[1, 2]), 0, none, no_model, no_estimate,
             _row(ext[i]), (x[0], x[1], x[2], x[3]), dt, delay, line[i, : 2 * delay], head[i], disturbance, step * dt,
-            dist_yp, (yaw, pitch, yaw_rate, pitch_rate), _motors(c_i),
+            dist_yp, (yaw, pitch, yaw_rate, pitch_rate), _motors(c_i), (0.0, 0.0),
         )  # fmt: skip
         finite, v_yaw, v_pitch, ut, um, sat_tail, sat_main, d_yaw, d_pitch = out[:9]
         x_used, x_next, y_rs, p_rs, _, a_s, hd = out[9:]

@@ -35,6 +35,7 @@ from ..divergence import left_bounds as _left_bounds
 from ..divergence import not_finite as _not_finite
 from ..errors import InputError
 from ..inputs import InputSequence, read_inputs
+from ..kernels.actuation import held_voltages
 from ..kernels.bounds import within
 from ..plants import Plant, PlantFailure, make_plant  # noqa: F401 - make_plant: loop's name for it too
 from ..rows import Rows
@@ -67,9 +68,8 @@ class ClosedLoop:
         v_yaw, v_pitch = c.output(t, (yaw, pitch, yaw_rate, pitch_rate), (ry, ry_d, ry_dd, rp, rp_d, rp_dd),
                                   (d_yaw, d_pitch))  # fmt: skip
         if self.voltages:  # the controller's own voltages, held to the motors' limits
-            (tail_limit, main_limit), (v_yaw, v_pitch) = self.limits, (float(v_yaw), float(v_pitch))
-            u_tail, u_main = min(max(v_yaw, -tail_limit), tail_limit), min(max(v_pitch, -main_limit), main_limit)
-            sat_tail, sat_main = abs(u_tail) >= tail_limit, abs(u_main) >= main_limit
+            v_yaw, v_pitch = float(v_yaw), float(v_pitch)
+            u_tail, u_main, sat_tail, sat_main = held_voltages(v_yaw, v_pitch, *self.limits)
         else:
             if self._measure is not None:  # an identified model's actuation estimates its rotors from the body
                 self._measure(yaw, pitch, yaw_rate, pitch_rate)

@@ -19,6 +19,14 @@ ROW = (
 )  # fmt: skip
 
 
+def held_voltages(v_tail, v_main, tail_limit, main_limit):
+    """A controller's own voltages (one that commands them) held to the motors' limits: (u_tail, u_main,
+    sat_tail, sat_main) — saturated where held at a limit."""
+    u_tail = min(max(v_tail, -tail_limit), tail_limit)
+    u_main = min(max(v_main, -main_limit), main_limit)
+    return u_tail, u_main, abs(u_tail) >= tail_limit, abs(u_main) >= main_limit
+
+
 def motor_voltage(tau, lag, tc, tau_wanted, gain, u_max):
     """The voltage that drives a motor's rotor from tau toward ``tau_wanted`` — as a lag of time constant
     tc would (motor-lag compensation, tc > 0), or the static inversion tau_wanted / gain — clipped to

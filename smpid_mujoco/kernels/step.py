@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from .actuation import actuate
+from .actuation import actuate, held_voltages
 from .conditions import advance, axis_moment, delayed, disturbance_estimate, measure, motor_inputs
 from .identified import actuate as model_actuate
 from .identified import measured
@@ -23,7 +23,7 @@ from .law import both_update as law_update
 
 def control(
     c, x, ref_yaw, ref_pitch, conditioned, sensors, noise, y_rate, p_rate, code, K, model_act,
-    estimate, R, act_state, dt, delay, line, head, disturbance, t, dist, state, motors,
+    estimate, R, act_state, dt, delay, line, head, disturbance, t, dist, state, motors, volts,
 ):  # fmt: skip  # at most 30 arguments: numba inlines no call of more (CPython packs them as *args)
     """One step at the true ``state`` (yaw, pitch, yaw_rate, pitch_rate), the references (xd, xd', xd'') of
     each axis held.
@@ -38,7 +38,9 @@ def control(
     kernels.conditions.motor_inputs's row) apply.
     ``code``: 0 the standard model's actuation (its ROW ``R``, state ``act_state``), else an identified
     model's (kernels/identified.py: constants K, ``model_act`` = (inertia_yaw, inertia_pitch, gravity,
-    cross-reaction, lag compensation), its rotor ``estimate``).
+    cross-reaction, lag compensation), its rotor ``estimate``). ``volts``: (tail, main) limits of a controller
+    that commands the voltages itself (held to them: no actuation step), (0, 0) for one that commands
+    accelerations.
 
     Returns (finite, v_yaw, v_pitch, u_tail, u_main, sat_tail, sat_main, d_yaw, d_pitch, x (after the
     output), x (after the update), y_rate, p_rate, estimate, act_state, head): ``finite`` False when the
@@ -60,7 +62,9 @@ def control(
                 act_state, head)  # fmt: skip
     if conditioned:  # an observer takes the commanded accelerations (conditions.Sensors.advance)
         y_rate, p_rate = advance(sensors, y_rate, p_rate, v_yaw, v_pitch)
-    if code != 0:  # ModelVoltages.measure, then .apply
+    if volts[0] > 0.0:  # the controller's own voltages (ClosedLoop: held to the motors' limits)
+        ut, um, sat_tail, sat_main = held_voltages(v_yaw, v_pitch, volts[0], volts[1])
+    elif code != 0:  # ModelVoltages.measure, then .apply
         m_iy, m_ip, m_gravity, m_cross, m_lag = model_act
         estimate = measured(code, K, estimate, seen_yaw, seen_pitch, seen_yaw_rate, seen_pitch_rate)
         ut, um, sat_tail, sat_main, estimate = model_actuate(
