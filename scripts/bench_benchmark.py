@@ -1,7 +1,7 @@
 """What the benchmark's tunings cost (docs/speed.md): the lane-step of each controller on the benchmark's
-tasks (the lab's sensors, the three models), and one generation of a tuning evaluated as one batch of lanes
-against candidate by candidate (as tune did before issue 32), side by side in one process, medians of
---repeat.
+tasks (the lab's sensors, the three models; the whole of run_batch: the lanes and their setup), and one
+generation of a tuning evaluated as one batch of lanes against candidate by candidate (what tune does),
+side by side in one process, medians of --repeat.
 
     .venv/bin/python scripts/bench_benchmark.py [--repeat 3] [--controllers pid,smpid,super-twisting,lqi]
 """

@@ -926,8 +926,8 @@ MUTANTS = [
     ),
     (
         M + "campaign/tune.py",
-        "fresh = dict(zip(todo, evaluate(pooled, list(todo.values()))))",
-        "fresh = dict(zip(todo, evaluate(campaign, list(todo.values()))))",
+        "            fresh[k] = evaluate(pooled, [c])[0]",
+        "            fresh[k] = evaluate(campaign, [c])[0]",
         "tune: the --also campaigns left out of the evaluations",
         "test_tune",
     ),

@@ -270,8 +270,8 @@ def test_the_bound_check_compiled_is_the_plain_one_and_refuses_nan():
 def test_the_control_step_compiled_is_the_plain_one_bit_for_bit():
     """kernels/step.py's control step — what both lane engines run between plant steps — on random law
     rows and states, both actuations and an identified model's or none (a controller that commands the
-    voltages), sensors (every rate estimator), a delay line and the disturbances on or off. What it computes is held to the serial loop's objects by
-    test_batch.py (every lane equals its serial run)."""
+    voltages), sensors (every rate estimator), a delay line and the disturbances on or off. What it computes
+    is held to the serial loop's objects by test_batch.py (every lane equals its serial run)."""
     from smpid_mujoco.control.actuation import make_actuation
     from smpid_mujoco.kernels import step
     from smpid_mujoco.params import TRMSParams

@@ -5,7 +5,8 @@ campaign's runs as one batch of lanes, and the result reported on draws it was n
 The optimiser is scipy's differential evolution (R. Storn, K. Price, "Differential evolution — a simple and
 efficient heuristic for global optimization over continuous spaces", J. Global Optimization 11, 1997):
 derivative-free, for the piecewise-constant success rate a gradient cannot see; a whole generation is one
-call (``vectorized``), so a generation's candidates × the campaign's runs are lanes of one batch. Fields
+call (``vectorized``), each candidate's runs one batch of lanes (a generation as one batch is no faster:
+the lanes cost per lane-step). Fields
 whose bounds span more than a decade are searched on a log scale. Seeded (``--seed``): the same command
 gives the same candidates and the same result.
 
@@ -350,10 +351,13 @@ def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, run
         for c, k in zip(candidates, keys):
             if k not in known:
                 todo.setdefault(k, c)  # (two candidates rounded to one integer: evaluated once)
-        # the generation's new candidates together: their runs fill the batches (lanes), the bar moves per generation
-        fresh = dict(zip(todo, evaluate(pooled, list(todo.values())))) if todo else {}
-        if bar is not None:
-            bar.update(runs * len(todo))
+        fresh = {}
+        # one candidate at a time: its runs are one batch, the bar moves per candidate (a whole generation as
+        # one batch is no faster: 0.94x, scripts/bench_benchmark.py — the lanes' cost is per lane-step)
+        for k, c in todo.items():
+            fresh[k] = evaluate(pooled, [c])[0]
+            if bar is not None:
+                bar.update(runs)
         scores = []
         try:
             with open(log, "a") as fh:
