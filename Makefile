@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 LOCK   ?= constraints.txt
 PIN    := $(if $(LOCK),-c $(LOCK))
 
-.PHONY: demo test paper conditions study fair-study lab-rotor fit-coverage estimators bench bench-tasks lint mutants lock clean
+.PHONY: demo test paper conditions study fair-study lab-rotor fit-coverage estimators bench bench-short bench-tasks lint mutants lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -65,14 +65,21 @@ fair-study: $(VENV)/.installed-study
 lab-rotor: $(VENV)/.installed-test
 	$(BIN)/python scripts/lab_rotor.py --out results/lab_rotor
 
-# How often fit's 95 % intervals hold a known truth, both plants, ten noise seeds: results/fit_coverage.md
-# The benchmark (docs/bench.md): every built-in controller tuned by one protocol on every task, three seeds
+# The benchmark (docs/bench.md): every built-in controller that runs as lanes, tuned by one protocol on every
+# task, three seeds, as shipped (3000 runs a tuning) — about 1.6 h on this 2-core machine: results/bench-full/
 bench: $(VENV)/.installed-test
-	$(BIN)/smpid-mujoco bench --out results/bench
+	$(BIN)/smpid-mujoco bench --out results/bench-full
+
+# The benchmark that results/bench/ holds and the docs quote: the same protocol on a smaller budget (900 runs a
+# tuning, two training draws per model, one MuJoCo draw per model) — about 35 min here
+bench-short: $(VENV)/.installed-test
+	$(BIN)/smpid-mujoco bench --budget 900 --cases 2 --mujoco-cases 1 --out results/bench
 
 # The benchmark's tasks as campaign files (campaigns/bench/), written from smpid_mujoco/bench/tasks.py
 bench-tasks: $(VENV)/.installed-test
 	$(BIN)/python scripts/bench_tasks.py
+
+# How often fit's 95 % intervals hold a known truth, both plants, ten noise seeds: results/fit_coverage.md
 
 fit-coverage: $(VENV)/.installed-test
 	$(BIN)/python scripts/fit_coverage.py --out results

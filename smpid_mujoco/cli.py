@@ -227,7 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument(
         "--controllers",
         metavar="A,B,...",
-        help="registered names or package.module:Name (default: every built-in controller)",
+        help="registered names or package.module:Name (default: every built-in controller that runs as lanes)",
     )
     b.add_argument("--tasks", metavar="T,...", help="of steps, tracking, disturbance, slow-regulation (default: all)")
     b.add_argument("--seeds", type=int, default=3, metavar="N", help="optimiser seeds per tuning (default 3)")
@@ -241,6 +241,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     b.add_argument(
         "--workers", type=int, metavar="N", help="tunings at once, one per worker process (default: one per core)"
+    )
+    b.add_argument(
+        "--mujoco-cases",
+        type=int,
+        default=None,
+        metavar="N",
+        help="fresh draws per model for the final column on each model's MuJoCo form (0: none; default 2)",
     )
     b.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
 
@@ -682,7 +689,7 @@ def cmd_bench(args) -> int:
     try:
         import scipy  # noqa: F401 - the optimiser
 
-        from .bench import DEFAULT_BUDGET, DEFAULT_HELD_OUT_CASES, bench
+        from .bench import DEFAULT_BUDGET, DEFAULT_HELD_OUT_CASES, DEFAULT_MUJOCO_CASES, bench
     except ImportError:
         raise InputError("bench", "needs scipy: pip install 'smpid-mujoco[campaign]'") from None
 
@@ -692,7 +699,8 @@ def cmd_bench(args) -> int:
     bench(args.out, controllers=names(args.controllers), tasks=names(args.tasks), seeds=args.seeds,
           budget=DEFAULT_BUDGET if args.budget is None else args.budget,
           held_out_cases=DEFAULT_HELD_OUT_CASES if args.held_out_cases is None else args.held_out_cases,
-          cases=args.cases, quiet=args.quiet, workers=args.workers)  # fmt: skip
+          cases=args.cases, quiet=args.quiet, workers=args.workers,
+          mujoco_cases=DEFAULT_MUJOCO_CASES if args.mujoco_cases is None else args.mujoco_cases)  # fmt: skip
     if not args.quiet:
         print(f"results in {args.out}: leaderboard.md, leaderboard.png, tunings/, judged/")
     return 0

@@ -120,8 +120,8 @@ def bench_cli(cwd: Path, out: Path, *more: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
     return subprocess.run(
         [sys.executable, "-m", "smpid_mujoco", "bench", "--controllers", "pid,pd_gravity:PDGravity", "--tasks",
-         "steps", "--seeds", "1", "--cases", "1", "--held-out-cases", "1", "--budget", "72", "--quiet", "--out",
-         str(out), *more],
+         "steps", "--seeds", "1", "--cases", "1", "--held-out-cases", "1", "--budget", "72", "--mujoco-cases", "1",
+         "--quiet", "--out", str(out), *more],
         cwd=cwd, env=env, capture_output=True, text=True, timeout=900,
     )  # fmt: skip
 
@@ -139,8 +139,15 @@ def test_bench_takes_a_users_controller_by_name_resumes_to_the_same_table_and_po
     assert judged["held_out"]["runs"] == len(MODEL_NAMES) and HELD_OUT_OFFSET > 0
     assert set(judged["tuned"]) == {"controller.options.bandwidth", "controller.options.damping"}
     assert 0.2 <= judged["tuned"]["controller.options.bandwidth"] <= 10.0
+    # the final column: the one seed's tuned values judged again on each model's MuJoCo form, on the same
+    # fresh draws — another plant, so another IAE (the analytic form's would be equal to the last bit)
+    again = json.loads((out / "judged" / "steps" / "pd_gravity_PDGravity" / "mujoco.json").read_text())
+    assert again["seed"] == 0 and again["tuned"] == judged["tuned"] and again["held_out"]["runs"] == len(MODEL_NAMES)
+    assert again["held_out"]["iae"] != judged["held_out"]["iae"]
+    assert "MuJoCo success [%]" in table and f"| {again['held_out']['success']:.0f} (seed 0) |" in table
     # stopped: the judged record gone, the tuning's last evaluation torn — resumed, the same table
     (out / "judged" / "steps" / "pd_gravity_PDGravity" / "seed-0.json").unlink()
+    (out / "judged" / "steps" / "pid" / "mujoco.json").unlink()
     log = out / "tunings" / "steps" / "pd_gravity_PDGravity" / "seed-0" / "evaluations.jsonl"
     text = log.read_text()
     log.write_text(text[: text.rstrip().rfind("\n") + 20])
@@ -185,3 +192,16 @@ def test_every_built_in_controller_declares_a_tuning_space_inside_its_fields_ran
         c = dataclasses.replace(campaigns("steps")[0], fixed={**campaigns("steps")[0].fixed, "controller.kind": kind})
         fields = parse_fields(fields_of(kind), c)  # each bound checked against its field's allowed range
         assert fields and all(math.isfinite(f.low) and f.low < f.high for f in fields)
+
+
+def test_the_default_set_is_every_lane_controller_and_mujoco_judges_the_best_trained_seed():
+    from smpid_mujoco import registry
+    from smpid_mujoco.bench import chosen_seed, default_controllers
+
+    kept, left = default_controllers("steps")
+    assert kept + list(left) == [k for k in registry.CONTROLLERS if k in kept] + list(left)  # the registry's order
+    assert sorted(kept + list(left)) == sorted(registry.CONTROLLERS) and list(left) == ["mpc"]  # MPC: serial
+    assert "not a lane" in left["mpc"]
+    # the seed kept is the one whose tuning ended lowest in training (not in the held-out draws), ties the first
+    seeds = [{"best_objective": [1.0, 0.4]}, {"best_objective": [0.9, 0.3]}, {"best_objective": [0.5, 0.3]}]
+    assert chosen_seed(seeds) == 1 and chosen_seed(seeds[:1]) == 0

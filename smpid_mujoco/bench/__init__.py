@@ -13,12 +13,16 @@ The protocol, the same for every controller (fair by construction):
   (the cap, which the leaderboard says was hit);
 - it is trained on the task's training draws (each model's campaign, pooled) and judged on fresh draws
   (the same campaigns at seed + HELD_OUT_OFFSET, ``held_out_cases`` per model) by the criteria of
-  :data:`CRITERIA`.
+  :data:`CRITERIA`;
+- the final column: of each controller's seeds, the one whose tuning ended with the lowest training
+  objective (chosen before any judging) is judged again on each model's MuJoCo form, on the first
+  ``mujoco_cases`` of those fresh draws per model.
 
 DIR gets ``bench.json`` (what was asked and the code's versions: a bench resumed into DIR must be the same),
 ``tunings/<task>/<controller>/seed-<k>/`` (each tuning's own directory: its evaluations, report, tuned
 scenario — a stopped bench resumes each tuning where it stood), ``judged/<task>/<controller>/seed-<k>.json``
-(the tuned values' criteria on the held-out draws, written when done), ``leaderboard.md`` and
+(the tuned values' criteria on the held-out draws, written when done), ``judged/<task>/<controller>/mujoco.json``
+(the final column's), ``leaderboard.md`` and
 ``leaderboard.png``.
 """
 
@@ -30,6 +34,7 @@ import math
 import os
 import re
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +52,8 @@ PLATEAU_AFTER = 1 / 3
 HELD_OUT_OFFSET = 1000  # the held-out draws' seed: each campaign's seed plus this
 DEFAULT_BUDGET = 3000  # closed-loop runs per tuning (the cap)
 DEFAULT_HELD_OUT_CASES = 16  # per model
+# per model, the final column's: each identified model's MuJoCo form is serial (6-12 s a run of 30-40 s here)
+DEFAULT_MUJOCO_CASES = 2
 
 # the criteria per tuned configuration on its held-out runs (pooled over the models): name -> (unit, doc)
 CRITERIA = {
@@ -89,14 +96,14 @@ def task_campaigns(task: str, kind: str, cases: int | None = None, seed_offset: 
     return out
 
 
-def judge(task: str, kind: str, values: dict, held_out_cases: int) -> dict:
+def judge(task: str, kind: str, values: dict, held_out_cases: int, plant: str = "analytic") -> dict:
     """The criteria (CRITERIA) of ``kind`` with ``values`` laid over each campaign's [set], on the task's
-    held-out draws: {criterion: value, "runs": n}."""
+    held-out draws, on each model's ``plant`` form: {criterion: value, "runs": n}."""
     from ..campaign.run import run_rows
 
     rows, durations = [], []
     for c in task_campaigns(task, kind, held_out_cases, HELD_OUT_OFFSET):
-        c = dataclasses.replace(c, fixed={**c.fixed, **values})
+        c = dataclasses.replace(c, fixed={**c.fixed, **values, "plant.kind": plant})
         rows += run_rows(c, range(c.runs), batch=True)
         durations += [float(c.fixed["run.duration"])] * c.runs
     return criteria(rows, durations)
@@ -135,8 +142,29 @@ def plateau_after(fields: str, pooled: list, budget: int) -> int:
     return int(PLATEAU_AFTER * generations)
 
 
-def judged_path(out: Path, task: str, kind: str, seed: int) -> Path:
-    return out / "judged" / task / slug(kind) / f"seed-{seed}.json"
+def judged_path(out: Path, task: str, kind: str, seed: int | None = None) -> Path:
+    """Where a tuning's judged record goes (``seed`` None: the controller's MuJoCo re-judging)."""
+    return out / "judged" / task / slug(kind) / ("mujoco.json" if seed is None else f"seed-{seed}.json")
+
+
+def chosen_seed(judged: list[dict]) -> int:
+    """The seed whose tuning ended with the lowest training objective (ties: the first) — what a user who
+    ran the seeds would keep, chosen without the held-out draws."""
+    return min(range(len(judged)), key=lambda s: (judged[s]["best_objective"][-1], s))
+
+
+def write_record(path: Path, record: dict) -> dict:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Output(path, "--out").write_text(json.dumps(json_safe(record), indent=1, allow_nan=False))
+    return json.loads(path.read_text())  # as a resumed bench reads it (None for what never settles)
+
+
+def rejudge_on_mujoco(out: Path, task: str, kind: str, seed: int, values: dict, cases: int) -> dict:
+    """The final column: ``values`` (seed ``seed``'s tuning) judged on each model's MuJoCo form, on the
+    first ``cases`` held-out draws per model; written to out/judged/.../mujoco.json (a pool worker's task)."""
+    record = {"task": task, "controller": kind, "seed": seed, "tuned": values,
+              "held_out": judge(task, kind, values, cases, plant="mujoco")}  # fmt: skip
+    return write_record(judged_path(out, task, kind), record)
 
 
 def tune_and_judge(out: Path, task: str, kind: str, seed: int, fields: str, budget: int, cases: int | None,
@@ -157,10 +185,19 @@ def tune_and_judge(out: Path, task: str, kind: str, seed: int, fields: str, budg
     done = {"task": task, "controller": kind, "seed": seed, "tuned": r.tuned, "stopped": r.stopped,
             "runs": len(r.evaluations) * runs, "runs_per_evaluation": runs, "best_objective": curve,
             "held_out": judge(task, kind, r.tuned, held_out_cases)}  # fmt: skip
-    path = judged_path(out, task, kind, seed)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Output(path, "--out").write_text(json.dumps(json_safe(done), indent=1, allow_nan=False))
-    return json.loads(path.read_text())  # as a resumed bench reads it (None for what never settles)
+    return write_record(judged_path(out, task, kind, seed), done)
+
+
+def default_controllers(task: str) -> tuple[list[str], dict[str, str]]:
+    """The built-in controllers that run as lanes (the default set) and, for each left out, why: a serial
+    controller's tuning of DEFAULT_BUDGET runs takes hours here (MPC: about 9 s a run)."""
+    from ..campaign.engines import not_lanes
+
+    kept, left = [], {}
+    for k in registry.CONTROLLERS:
+        reason = not_lanes(task_campaigns(task, k)[0])
+        (left.__setitem__(k, reason) if reason else kept.append(k))
+    return kept, left
 
 
 def bench(
@@ -173,18 +210,24 @@ def bench(
     cases: int | None = None,
     quiet: bool = False,
     workers: int | None = None,
+    mujoco_cases: int = DEFAULT_MUJOCO_CASES,
 ) -> dict:
     """Run the protocol of the module docstring into ``out`` (resuming what is there) and write the
-    leaderboard; returns {task: {controller: [each seed's record]}}. ``workers``: tunings at once, each in
-    a worker process (default: one per core; 1: in this process, one after another) — the same table."""
+    leaderboard; returns {task: {controller: [each seed's record]}}. ``controllers`` None: every built-in
+    controller that runs as lanes (those left out are said, with why, before it starts). ``workers``:
+    tunings at once, each in a worker process (default: one per core; 1: in this process, one after
+    another) — the same table. ``mujoco_cases``: the final column's draws per model (0: no column)."""
     from ..campaign.sweep import versions
     from ..campaign.tune import check_asked
 
-    controllers = list(registry.CONTROLLERS) if controllers is None else list(controllers)
     tasks = list(TASKS) if tasks is None else list(tasks)
     for t in tasks:
         if t not in TASKS:
             raise InputError("--tasks", f"{t!r} is no task; allowed: {', '.join(TASKS)}")
+    left: dict[str, str] = {}
+    if controllers is None:
+        controllers, left = default_controllers(tasks[0])
+    controllers = list(controllers)
     if not controllers or len(set(controllers)) != len(controllers):
         raise InputError("--controllers", "name each controller once, at least one")
     for name, v, low in (
@@ -192,6 +235,7 @@ def bench(
         ("--budget", budget, 1),
         ("--held-out-cases", held_out_cases, 1),
         ("--workers", 1 if workers is None else workers, 1),
+        ("--mujoco-cases", mujoco_cases, 0),
     ):
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise InputError(name, f"must be a whole number >= {low}; got {v!r}")
@@ -200,7 +244,7 @@ def bench(
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"{out} is not a directory")
     asked = {"controllers": controllers, "tasks": tasks, "seeds": seeds, "budget": budget,
-             "held_out_cases": held_out_cases, "cases": cases, "tuning": spaces,
+             "held_out_cases": held_out_cases, "cases": cases, "mujoco_cases": mujoco_cases, "tuning": spaces,
              "plateau": [PLATEAU_EPS, PLATEAU_GENERATIONS, PLATEAU_AFTER], "versions": versions()}  # fmt: skip
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -210,35 +254,61 @@ def bench(
     from ..campaign.engines import not_lanes
 
     if not quiet:
+        for k, reason in left.items():
+            why = reason.split(":")[0]
+            print(f"smpid-mujoco: {k} left out of the default set ({why}: a tuning of {budget} runs would "
+                  "take hours here); name it in --controllers to run it", file=sys.stderr)  # fmt: skip
         for k in controllers:  # said before it starts: these tunings run serially
             reason = not_lanes(task_campaigns(tasks[0], k)[0])
             if reason:
                 print(f"smpid-mujoco: {reason.replace('on the process pool', 'in this process')}", file=sys.stderr)
-    jobs = [(t, k, s) for t in tasks for k in controllers for s in range(seeds)]
     results: dict = {t: {k: [None] * seeds for k in controllers} for t in tasks}
+    mujoco: dict = {t: {} for t in tasks}
     calls = []
-    for t, k, s in jobs:
-        path = judged_path(out, t, k, s)
-        if path.exists():  # judged by an earlier bench into DIR (the same bench: bench.json)
-            results[t][k][s] = json.loads(path.read_text())
-        else:
-            calls.append(((t, k, s), tune_and_judge, (out, t, k, s, spaces[k], budget, cases, held_out_cases)))
+    for t in tasks:
+        for k in controllers:
+            for s in range(seeds):
+                path = judged_path(out, t, k, s)
+                if path.exists():  # judged by an earlier bench into DIR (the same bench: bench.json)
+                    results[t][k][s] = json.loads(path.read_text())
+                else:
+                    args = (out, t, k, s, spaces[k], budget, cases, held_out_cases)
+                    calls.append(((t, k, s), tune_and_judge, args))
+            if mujoco_cases and judged_path(out, t, k).exists():
+                mujoco[t][k] = json.loads(judged_path(out, t, k).read_text())
+    rejudge = len(tasks) * len(controllers) if mujoco_cases else 0
     bar = None
     if not quiet:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(jobs), initial=len(jobs) - len(calls), unit="tuning", desc="bench")
-    try:
-        if workers == 1 or len(calls) <= 1:
-            finished = ((key, function(*args)) for key, function, args in calls)
-        else:
-            from ..campaign.engines import _pool
+        total = len(tasks) * len(controllers) * seeds + rejudge
+        done = total - len(calls) - (rejudge - sum(map(len, mujoco.values())))
+        bar = tqdm(total=total, initial=done, unit="job", desc="bench (tunings, then MuJoCo)")
 
-            finished = _pool(calls, workers)
-        for (t, k, s), done in finished:
-            results[t][k][s] = done
+    def run(jobs: list) -> Iterator[tuple]:
+        if workers == 1 or len(jobs) <= 1:
+            return ((key, function(*args)) for key, function, args in jobs)
+        from ..campaign.engines import _pool
+
+        return _pool(jobs, workers)
+
+    try:
+        for (t, k, s), record in run(calls):
+            results[t][k][s] = record
             if bar is not None:
                 bar.update(1)
+        if mujoco_cases:  # the final column, once every seed of a controller is tuned
+            again = []
+            for t in tasks:
+                for k in controllers:
+                    if k not in mujoco[t]:
+                        s = chosen_seed(results[t][k])
+                        again.append(((t, k), rejudge_on_mujoco, (out, t, k, s, results[t][k][s]["tuned"],
+                                                                   mujoco_cases)))  # fmt: skip
+            for (t, k), record in run(again):
+                mujoco[t][k] = record
+                if bar is not None:
+                    bar.update(1)
     except BaseException:
         # a stopped bench keeps every finished tuning and each tuning's evaluations (resumed next time);
         # the temporaries a killed worker left are removed
@@ -250,6 +320,6 @@ def bench(
             bar.close()
     from .leaderboard import figure, leaderboard
 
-    Output(out / "leaderboard.md", "--out").write_text(leaderboard(results, asked))
+    Output(out / "leaderboard.md", "--out").write_text(leaderboard(results, asked, mujoco))
     figure(results, out / "leaderboard.png")
     return results

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from . import CRITERIA, HIGHER_IS_BETTER, PLATEAU_AFTER, PLATEAU_EPS, PLATEAU_GENERATIONS
-from .tasks import TASKS
+from .tasks import TASKS, campaigns
 
 
 def value(judged: dict, criterion: str) -> float:
@@ -45,8 +45,12 @@ def overall(results: dict) -> list[tuple[str, float, float]]:
     return sorted(((k, *v) for k, v in score.items()), key=lambda x: (-x[1], x[2]))
 
 
-def leaderboard(results: dict, asked: dict) -> str:
+def leaderboard(results: dict, asked: dict, mujoco: dict | None = None) -> str:
+    """The leaderboard's markdown; ``mujoco``: {task: {controller: its MuJoCo record}} (bench.rejudge_on_mujoco)
+    for the final column, none without it."""
     seeds = asked["seeds"]
+    cases = asked.get("mujoco_cases", 0) if mujoco else 0
+    training = asked.get("cases") or campaigns(next(iter(results)))[0].cases
     lines = [
         "# Leaderboard",
         "",
@@ -54,10 +58,17 @@ def leaderboard(results: dict, asked: dict) -> str:
         f"settings, from no start (a Latin-hypercube first generation), by differential evolution with "
         f"{seeds} seed{'s' if seeds > 1 else ''}, at most {asked['budget']} closed-loop runs per tuning, "
         f"stopped once the best objective improved by less than {PLATEAU_EPS:g} over {PLATEAU_GENERATIONS} "
-        f"generations (from {PLATEAU_AFTER:.0%} of the budget on); trained on each task's training draws, "
-        f"judged on {asked['held_out_cases']} fresh draws per model (the three published models, analytic "
+        f"generations (from {PLATEAU_AFTER:.0%} of the budget on); trained on {training} training draws per "
+        f"model, judged on {asked['held_out_cases']} fresh draws per model (the three published models, analytic "
         "plants, the lab's sensors, every uncertain parameter +-20 %). Each cell: the median over the seeds "
-        "[their range].",
+        "[their range]."
+        + (
+            f" The last column, MuJoCo: the seed with the lowest final training objective judged again on "
+            f"each model's MuJoCo form, on the first {cases} of those fresh draws per model (success [%]; "
+            "the seed in parentheses)."
+            if cases
+            else ""
+        ),
         "",
         "## Overall",
         "",
@@ -69,8 +80,9 @@ def leaderboard(results: dict, asked: dict) -> str:
     for t, by_controller in results.items():
         lines += ["", f"## {t}", "", TASKS[t].doc + ".", ""]
         head = [f"{c} [{CRITERIA[c][0]}]" for c in CRITERIA]
-        lines.append("| controller | " + " | ".join(head) + " | tuning runs | stopped |")
-        lines.append("|---|" + "---|" * (len(head) + 2))
+        tail = " | MuJoCo success [%] |" if cases else " |"
+        lines.append("| controller | " + " | ".join(head) + " | tuning runs | stopped" + tail)
+        lines.append("|---|" + "---|" * (len(head) + 2 + bool(cases)))
         ranked = sorted(by_controller, key=lambda k: (-spread(by_controller[k], "success")[0],
                                                       spread(by_controller[k], "iae")[0]))  # fmt: skip
         for k in ranked:
@@ -78,7 +90,11 @@ def leaderboard(results: dict, asked: dict) -> str:
             cells = [cell(*spread(judged, c), CRITERIA[c][0]) for c in CRITERIA]
             runs = cell(*(lambda v: (float(np.median(v)), min(v), max(v)))([j["runs"] for j in judged]), "")
             stops = ", ".join(sorted({j["stopped"] for j in judged}))
-            lines.append(f"| `{k}` | " + " | ".join(cells) + f" | {runs} | {stops} |")
+            again = ""
+            if cases:
+                m = mujoco[t][k]
+                again = f" {m['held_out']['success']:.0f} (seed {m['seed']}) |"
+            lines.append(f"| `{k}` | " + " | ".join(cells) + f" | {runs} | {stops} |" + again)
     lines += ["", "Criteria:", ""]
     lines += [f"- {c} [{u}]: {doc}" + (" (higher is better)" if c in HIGHER_IS_BETTER else "")
               for c, (u, doc) in CRITERIA.items()]  # fmt: skip
