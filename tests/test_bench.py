@@ -97,6 +97,23 @@ def test_the_plateau_rule_looks_over_the_last_generations():
     assert not plateaued(best[:3], 0.02, 2)  # 1.0 -> 0.49 over the last two
     assert plateaued(best, 0.02, 2)  # 0.5 -> 0.485: less than 0.02
     assert not plateaued(best, 0.01, 2)
+    assert not plateaued([1.2, 1.1, 1.1, 1.1], 0.02, 2)  # flat, but nothing has succeeded yet: no plateau
+
+
+def test_a_run_that_diverges_costs_pi_rad_from_then_on_so_diverging_early_never_pays():
+    from smpid_mujoco.campaign.tune import run_iae
+
+    def row(iae_yaw, iae_pitch, diverged=None):
+        return {"yaw.iae": iae_yaw, "pitch.iae": iae_pitch, "diverged_time": diverged}
+
+    d = 40.0
+    early, late = run_iae(row(0.5, 0.5, 1.0), d), run_iae(row(2.0, 2.0, 30.0), d)
+    assert early == pytest.approx(1.0 + 2 * math.pi * 39.0) and late == pytest.approx(4.0 + 2 * math.pi * 10.0)
+    assert early > late  # the IAE kept before a divergence is smaller the earlier it diverges: not a reward
+    held = run_iae(row(math.pi * d, math.pi * d), d)  # an error of pi rad on both axes, throughout, no divergence
+    assert held == pytest.approx(run_iae(row(0.0, 0.0, 0.0), d))  # = diverging at once
+    assert run_iae({"diverged_time": 0.0}, d) == pytest.approx(2 * math.pi * d)  # refused: no IAE at all
+    assert run_iae(row(0.3, 0.2), d) == pytest.approx(0.5)
 
 
 @pytest.mark.slow

@@ -59,7 +59,7 @@ DEFAULT_MUJOCO_CASES = 2
 CRITERIA = {
     "success": ("%", "runs meeting the task's rule (tolerance from settle_by on, unsaturated last second)"),
     "success_2x": ("%", "runs meeting it at twice the tolerance"),
-    "iae": ("rad*s", "median over runs of yaw's plus pitch's integral of |error| (a failed run: pi rad held)"),
+    "iae": ("rad*s", "median over runs of yaw's plus pitch's integral of |error| (from a divergence on: pi rad)"),
     "settling": ("s", "median time from which both axes stay within the tolerance (a run that never does: inf)"),
     "effort": ("V", "median of yaw's plus pitch's RMS motor voltage"),
     "variation": ("V/s", "median of both voltages' total variation per second (chattering's size)"),
@@ -112,19 +112,18 @@ def judge(task: str, kind: str, values: dict, held_out_cases: int, plant: str = 
 def criteria(rows: list[dict], durations: list[float]) -> dict:
     """CRITERIA of a list of campaign rows (campaign/run.py's columns); ``durations`` each run's length."""
 
+    from ..campaign.tune import run_iae
+
     def total(r: dict, metric: str, failed: float) -> float:
         v = [r.get(f"{a}.{metric}") for a in ("yaw", "pitch")]
         return failed if any(x is None or not math.isfinite(x) for x in v) else float(sum(v))
 
     n = len(rows)
-    kept = [r.get("diverged_time") is None for r in rows]
     return {
         "runs": n,
         "success": 100.0 * sum(bool(r["success"]) for r in rows) / n,
         "success_2x": 100.0 * sum(bool(r["success_2x"]) for r in rows) / n,
-        "iae": float(
-            np.median([total(r, "iae", d * math.pi) if k else d * math.pi for r, d, k in zip(rows, durations, kept)])
-        ),  # fmt: skip
+        "iae": float(np.median([run_iae(r, d) for r, d in zip(rows, durations)])),
         "settling": float(
             np.median([math.inf if r.get("settling_time") is None else r["settling_time"] for r in rows])
         ),  # fmt: skip

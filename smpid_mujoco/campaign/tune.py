@@ -10,8 +10,9 @@ the lanes cost per lane-step). Fields
 whose bounds span more than a decade are searched on a log scale. Seeded (``--seed``): the same command
 gives the same candidates and the same result.
 
-The objective of a candidate, minimised: (1 - success rate) + c / (1 + c) / (runs + 1), with c the mean of
-both axes' integral of |error| (IAE) over the runs — the cost term is worth less than one run's success, so
+The objective of a candidate, minimised: (1 - success rate) + c / (1 + c) / (runs + 1), with c the mean
+over the runs of both axes' integral of |error| (IAE; a run that diverges counts pi rad from then to its
+end: :func:`run_iae`) — the cost term is worth less than one run's success, so
 the success rate comes first. The candidates' values are laid over the campaign's ``[set]``, so they reach
 the scenario before its draws, and the controller's model is what the base and [set] fix
 (docs/campaigns.md).
@@ -153,20 +154,34 @@ def evaluate(campaign: Campaign | list[Campaign], values: list[dict]) -> list[tu
     for j, v in enumerate(values):
         for member in campaigns:
             c = dataclasses.replace(member, fixed={**member.fixed, **v})
-            worst = _duration(c, member) * math.pi  # the IAE of a run that has none (diverged early, refused)
             runs += [(c, k) for k in range(c.runs)]
-            owners += [(j, worst)] * c.runs
+            owners += [(j, _duration(c, member))] * c.runs
     rows = rows_of(runs, batch=True)  # a run whose scenario breaks a rule: refused, failed
     successes: list[list[bool]] = [[] for _ in values]
     iae: list[list[float]] = [[] for _ in values]
-    for r, (j, worst) in zip(rows, owners):
+    for r, (j, duration) in zip(rows, owners):
         successes[j].append(bool(r["success"]))
-        iae[j].append(sum(worst if r.get(f"{a}.iae") is None or not math.isfinite(r[f"{a}.iae"]) else r[f"{a}.iae"]
-                          for a in AX))  # fmt: skip
+        iae[j].append(run_iae(r, duration))
     return [(sum(s) / len(s), float(np.mean(e))) for s, e in zip(successes, iae)]
 
 
 AX = ("yaw", "pitch")
+
+
+def run_iae(row: dict, duration: float) -> float:
+    """A run's IAE of both axes as tune's cost and the bench's criterion count it: each axis's integral of
+    |error| over what was run, plus pi rad held from where the run stopped (diverged, or refused: from 0) to
+    ``duration`` — so a run that diverges early costs more than one that diverges late, and more than one
+    that holds within pi rad throughout (a run's rows keep the IAE of its part before a divergence, which
+    alone would reward diverging early)."""
+    stopped = row.get("diverged_time")
+    rest = 0.0 if stopped is None else max(duration - float(stopped), 0.0)
+    total = 0.0
+    for a in AX:
+        v = row.get(f"{a}.iae")
+        kept = v is not None and math.isfinite(v)
+        total += (v if kept else 0.0) + math.pi * (rest if kept else duration)
+    return total
 
 
 def _duration(candidate: Campaign, member: Campaign) -> float:
@@ -410,8 +425,9 @@ def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, run
 
 def plateaued(best: list[float], eps: float, last: int) -> bool:
     """The plateau rule on the best objective so far after each generation: it improved by less than
-    ``eps`` over the last ``last`` generations."""
-    return len(best) > last and best[-1 - last] - best[-1] < eps
+    ``eps`` over the last ``last`` generations — and some candidate has succeeded on some run (an
+    objective below 1): a search in which nothing has succeeded yet is not on a plateau, it has not begun."""
+    return len(best) > last and best[-1] < 1.0 and best[-1 - last] - best[-1] < eps
 
 
 def check_asked(path: Path, asked: dict, what: str = "tuning") -> None:
