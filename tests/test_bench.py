@@ -114,6 +114,7 @@ def test_a_run_that_diverges_costs_pi_rad_from_then_on_so_diverging_early_never_
     assert held == pytest.approx(run_iae(row(0.0, 0.0, 0.0), d))  # = diverging at once
     assert run_iae({"diverged_time": 0.0}, d) == pytest.approx(2 * math.pi * d)  # refused: no IAE at all
     assert run_iae(row(0.3, 0.2), d) == pytest.approx(0.5)
+    assert run_iae(row(math.nan, 0.2), d) == pytest.approx(math.pi * d + 0.2)  # an axis with no finite IAE
 
 
 @pytest.mark.slow
