@@ -1,8 +1,8 @@
 """Every command line of README.md and docs/ runs as printed: each shell block's lines, in the page's
 order, in a fresh directory per page (so a line may use what an earlier one made, as a reader's would),
 reduced where slow — runs of at most 0.3 s (a replay: as long as its file), excitations of 4 s,
-campaigns of 2 cases, tunings of 144 runs, benches of one task, one seed, 108 runs and one MuJoCo draw
-per model, fits of two iterations — and each ends with exit 0 (or 3
+campaigns of 2 cases, tunings of 144 runs, benches of one task, one seed, 108 runs and no MuJoCo column,
+fits of two iterations — and each ends with exit 0 (or 3
 where its line says the run fails, 2 where it says it is refused), no traceback; a page's example files
 (docs/examples/) are saved beside them, as its reader would. Not run here: ``make`` targets (the Makefile must have
 each: checked), ``pip install`` lines, and the live viewers (``--serve``, ``--connect``, ``--spawn``:
@@ -92,7 +92,7 @@ def reduced(command: str) -> str:
             ("--cases", "1"),
             ("--held-out-cases", "1"),
             ("--budget", "108"),
-            ("--mujoco-cases", "1"),
+            ("--mujoco-cases", "0"),  # the MuJoCo column: test_bench.py's end-to-end bench runs it
         ):
             _option(words, name, value)
         _option(words, "--tasks", words[words.index("--tasks") + 1].split(",")[0] if "--tasks" in words else "steps")
