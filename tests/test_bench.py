@@ -175,10 +175,14 @@ def test_bench_takes_a_users_controller_by_name_resumes_to_the_same_table_and_po
     # another bench into the same directory: refused before it runs, in one line
     r = bench_cli(tmp_path, out, "--workers", "1", "--seeds", "2")
     assert r.returncode == 2 and "holds another bench (seeds differ" in r.stderr, r.stderr
-    # two worker processes: the same table
-    r = bench_cli(tmp_path, tmp_path / "pooled", "--workers", "2")
+    # two worker processes (no MuJoCo column, whose runs the first bench checked): the same judged records,
+    # and so the same table (tests/test_bench_results.py: the table is a function of the records)
+    r = bench_cli(tmp_path, tmp_path / "pooled", "--workers", "2", "--mujoco-cases", "0")
     assert r.returncode == 0, r.stderr[-2000:]
-    assert (tmp_path / "pooled" / "leaderboard.md").read_text() == table
+    for kind in ("pid", "pd_gravity_PDGravity"):
+        path = Path("judged") / "steps" / kind / "seed-0.json"
+        assert (tmp_path / "pooled" / path).read_text() == (out / path).read_text()
+    assert not (tmp_path / "pooled" / "judged" / "steps" / "pid" / "mujoco.json").exists()
     assert not list(out.rglob("*.part"))
 
 

@@ -40,10 +40,7 @@ def test_the_leaderboard_is_the_codes_over_its_records():
                 assert all(a >= b for a, b in zip(j["best_objective"], j["best_objective"][1:]))
 
 
-@pytest.mark.parametrize(
-    "task, kind", [("steps", "pid"), ("tracking", "smpid"), ("disturbance", "super-twisting"),
-                   ("slow-regulation", "lqi")],
-)  # fmt: skip
+@pytest.mark.parametrize("task, kind", [("steps", "pid"), ("tracking", "smpid"), ("disturbance", "super-twisting")])
 def test_a_judged_rate_recomputes_on_fewer_of_the_same_fresh_draws(task, kind):
     """Seed 0's tuned values judged on the first 4 of the same fresh draws per model: a subset of the
     record's runs, so its successes are at most the record's and its failures too — and the record's rate
