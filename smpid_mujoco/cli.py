@@ -221,6 +221,14 @@ def build_parser() -> argparse.ArgumentParser:
         "moves with the first's)",
     )
     t.add_argument("--cases", type=int, metavar="N", help="draws per grid point of every campaign (a quick try)")
+    t.add_argument(
+        "--engine",
+        default="local",
+        help="local (each candidate's runs one batch of lanes, in this process: the default) or dask (a "
+        "generation's candidates as tasks of a Dask cluster): the same tuning",
+    )
+    t.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
+    t.add_argument("--workers", type=int, metavar="N", help="with --engine dask and no --address: its local workers")
     t.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
 
     b = sub.add_parser("bench", help="every controller tuned by one protocol on the benchmark's tasks: a leaderboard")
@@ -242,6 +250,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument(
         "--workers", type=int, metavar="N", help="tunings at once, one per worker process (default: one per core)"
     )
+    b.add_argument(
+        "--engine",
+        default="local",
+        help="local (the tunings on a pool of worker processes here: the default) or dask (each tuning a task of "
+        "a Dask cluster whose workers share DIR's file system): the same table",
+    )
+    b.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
     b.add_argument(
         "--mujoco-cases",
         type=int,
@@ -675,7 +690,8 @@ def cmd_tune(args) -> int:
     except ImportError:
         raise InputError("tune", "needs scipy: pip install 'smpid-mujoco[campaign]'") from None
     r = tune(args.campaign, args.fields, args.budget, args.out, seed=args.seed, held_out_seed=args.held_out_seed,
-             quiet=args.quiet, also=tuple(args.also), cases=args.cases)  # fmt: skip
+             quiet=args.quiet, also=tuple(args.also), cases=args.cases, engine=args.engine, address=args.address,
+             workers=args.workers)  # fmt: skip
     if not args.quiet:
         for name, (success, _) in (("training", r.training["tuned"]), ("held-out", r.held_out["tuned"])):
             base = (r.training if name == "training" else r.held_out)["base"][0]
@@ -700,7 +716,8 @@ def cmd_bench(args) -> int:
           budget=DEFAULT_BUDGET if args.budget is None else args.budget,
           held_out_cases=DEFAULT_HELD_OUT_CASES if args.held_out_cases is None else args.held_out_cases,
           cases=args.cases, quiet=args.quiet, workers=args.workers,
-          mujoco_cases=DEFAULT_MUJOCO_CASES if args.mujoco_cases is None else args.mujoco_cases)  # fmt: skip
+          mujoco_cases=DEFAULT_MUJOCO_CASES if args.mujoco_cases is None else args.mujoco_cases,
+          engine=args.engine, address=args.address)  # fmt: skip
     if not args.quiet:
         print(f"results in {args.out}: leaderboard.md, leaderboard.png, tunings/, judged/")
     return 0

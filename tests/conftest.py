@@ -114,3 +114,33 @@ def tmpfs(path, size: str, why: str = ""):
         yield path
     finally:
         subprocess.run(["umount", str(path)], check=True)
+
+
+@contextlib.contextmanager
+def dask_cluster(workers: int = 2, env: dict | None = None, cwd=None):
+    """A real Dask scheduler and ``workers`` workers, each its own process on 127.0.0.1 (as a user starts
+    them: ``dask scheduler``, ``dask worker``); yields the scheduler's address; all stopped on leaving. Their
+    logs are drained by a thread each, so a chatty worker never blocks on a full pipe."""
+    import os
+    import subprocess
+    import sys
+    import threading
+
+    dask = os.path.join(os.path.dirname(sys.executable), "dask")
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    commands = [[dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"]]
+    commands += [[dask, "worker", address, "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"]] * workers
+    procs = []
+    try:
+        for command, ready in zip(commands, ["Scheduler at:"] + ["Registered to:"] * workers):
+            p = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env, cwd=cwd, **INTERRUPTIBLE)
+            procs.append(p)
+            wait_for_line(p.stderr, ready)
+            threading.Thread(target=p.stderr.read, daemon=True).start()
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.send_signal(signal.SIGINT)
+        for p in reversed(procs):
+            p.wait(timeout=60)

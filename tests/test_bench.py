@@ -1,6 +1,7 @@
 """The benchmark: its tasks as shipped, the uncertain machine they draw, the protocol's rules (no privileged
 start, the plateau rule) as the tunings' own records show them, and `smpid-mujoco bench` end to end — a
-user's controller one more row, a stopped bench resumed to the same table, the pool's table the serial one's."""
+user's controller one more row, a stopped bench resumed to the same table, the pool's and a Dask cluster's
+table the serial one's."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import dask_cluster
 
 from smpid_mujoco.bench import HELD_OUT_OFFSET, criteria, fields_of, task_campaigns
 from smpid_mujoco.bench.tasks import MODEL_NAMES, TASKS, UNCERTAINTY, campaign_data, campaign_toml, campaigns
@@ -163,26 +165,31 @@ def test_bench_takes_a_users_controller_by_name_resumes_to_the_same_table_and_po
     assert again["seed"] == 0 and again["tuned"] == judged["tuned"] and again["held_out"]["runs"] == len(MODEL_NAMES)
     assert again["held_out"]["iae"] != judged["held_out"]["iae"]
     assert "MuJoCo success [%]" in table and f"| {again['held_out']['success']:.0f} (seed 0) |" in table
-    # stopped: the judged record gone, the tuning's last evaluation torn — resumed, the same table
+    # stopped: two judged records gone, a tuning's last evaluation torn — resumed on two worker processes
+    # (the pool), the same table
     (out / "judged" / "steps" / "pd_gravity_PDGravity" / "seed-0.json").unlink()
+    (out / "judged" / "steps" / "pid" / "seed-0.json").unlink()
     (out / "judged" / "steps" / "pid" / "mujoco.json").unlink()
     log = out / "tunings" / "steps" / "pd_gravity_PDGravity" / "seed-0" / "evaluations.jsonl"
     text = log.read_text()
     log.write_text(text[: text.rstrip().rfind("\n") + 20])
-    r = bench_cli(tmp_path, out, "--workers", "1")
+    r = bench_cli(tmp_path, out, "--workers", "2")
     assert r.returncode == 0, r.stderr[-2000:]
     assert (out / "leaderboard.md").read_text() == table
     # another bench into the same directory: refused before it runs, in one line
     r = bench_cli(tmp_path, out, "--workers", "1", "--seeds", "2")
     assert r.returncode == 2 and "holds another bench (seeds differ" in r.stderr, r.stderr
-    # two worker processes (no MuJoCo column, whose runs the first bench checked): the same judged records,
-    # and so the same table (tests/test_bench_results.py: the table is a function of the records)
-    r = bench_cli(tmp_path, tmp_path / "pooled", "--workers", "2", "--mujoco-cases", "0")
+    # on a real Dask scheduler and two workers (separate processes that import the user's file by their
+    # PYTHONPATH, and see DIR), without the MuJoCo column, whose runs the first bench checked: the same
+    # judged records, and so the same table (tests/test_bench_results.py: the table is a function of them)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(tmp_path)])}
+    with dask_cluster(2, env=env) as address:
+        r = bench_cli(tmp_path, tmp_path / "dask", "--engine", "dask", "--address", address, "--mujoco-cases", "0")
     assert r.returncode == 0, r.stderr[-2000:]
     for kind in ("pid", "pd_gravity_PDGravity"):
         path = Path("judged") / "steps" / kind / "seed-0.json"
-        assert (tmp_path / "pooled" / path).read_text() == (out / path).read_text()
-    assert not (tmp_path / "pooled" / "judged" / "steps" / "pid" / "mujoco.json").exists()
+        assert (tmp_path / "dask" / path).read_text() == (out / path).read_text()
+    assert not (tmp_path / "dask" / "judged" / "steps" / "pid" / "mujoco.json").exists()
     assert not list(out.rglob("*.part"))
 
 
@@ -200,6 +207,9 @@ def test_bench_refuses_what_it_cannot_run_in_one_line(tmp_path):
         (["--controllers", "nope"], "--controllers: must be one of"),
         (["--tasks", "hover"], "--tasks: 'hover' is no task"),
         (["--seeds", "0"], "--seeds: must be a whole number >= 1"),
+        (["--engine", "serial"], "--engine: must be one of local, dask; got 'serial'"),
+        (["--address", "tcp://127.0.0.1:1"], "--address: is a Dask scheduler's: give it with --engine dask"),
+        (["--engine", "dask", "--address", "http://x:1"], "--address: must be a Dask scheduler's address"),
     ):
         r = subprocess.run([sys.executable, "-m", "smpid_mujoco", "bench", *args, "--out", str(tmp_path / "b")],
                            cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)  # fmt: skip

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import INTERRUPTIBLE, children, free_port, one_line_error, run_cli, wait_for_line, wait_until
+from conftest import INTERRUPTIBLE, children, dask_cluster, one_line_error, run_cli, wait_until
 
 from smpid_mujoco.campaign import load_campaign, sweep
 from smpid_mujoco.campaign.report import quantile_with_interval, wilson
@@ -163,32 +163,9 @@ def test_every_engine_and_shard_size_gives_the_same_table(tmp_path):
 
 
 def test_a_real_dask_scheduler_and_two_workers_give_the_local_table(tmp_path):
-    dask = os.path.join(os.path.dirname(sys.executable), "dask")
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    procs = []
-    try:
-        scheduler = subprocess.Popen(
-            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-            stderr=subprocess.PIPE, text=True, **INTERRUPTIBLE,
-        )  # fmt: skip
-        procs.append(scheduler)
-        wait_for_line(scheduler.stderr, "Scheduler at:")
-        for _ in range(2):
-            worker = subprocess.Popen(
-                [dask, "worker", address, "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
-                stderr=subprocess.PIPE, text=True, **INTERRUPTIBLE,
-            )  # fmt: skip
-            procs.append(worker)
-            wait_for_line(worker.stderr, "Registered to:")
-        c = load_campaign(write(tmp_path, cases=5, shard=2))
+    c = load_campaign(write(tmp_path, cases=5, shard=2))
+    with dask_cluster(2) as address:
         remote = sweep(c, tmp_path / "dask", engine_name="dask", address=address, quiet=True, report=False).table
-    finally:
-        for p in reversed(procs):
-            p.send_signal(signal.SIGINT)
-        for p in reversed(procs):
-            p.wait(timeout=60)
-            p.stderr.close()
     local = sweep(c, tmp_path / "local", engine_name="serial", quiet=True, report=False).table
     assert remote.equals(local)
 

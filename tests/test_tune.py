@@ -95,6 +95,10 @@ def test_the_reported_success_is_the_campaigns_own_on_both_draws(campaign_file, 
         (["--fields", "controller.pitch.lam=5:1"], "--fields: controller.pitch.lam: bounds must be finite"),
         (["--fields", "controller.pitch.lam", "--budget", "10"], "--budget: = 10 runs is fewer than two generations"),
         (["--fields", "controller.pitch.lam", "--held-out-seed", "11"], "--held-out-seed: must differ"),
+        (["--fields", "controller.pitch.lam", "--engine", "lanes"], "--engine: must be one of local, dask; got"),
+        (["--fields", "controller.pitch.lam", "--address", "tcp://127.0.0.1:1"], "--address: is the Dask cluster"),
+        (["--fields", "controller.pitch.lam", "--engine", "dask", "--address", "x"], "--address: must be a Dask"),
+        (["--fields", "controller.pitch.lam", "--engine", "dask", "--workers", "0"], "--workers: must be a whole"),
     ],
 )
 def test_a_bad_request_is_exit_2_with_one_line_and_no_file(campaign_file, tmp_path, args, says):
@@ -103,6 +107,15 @@ def test_a_bad_request_is_exit_2_with_one_line_and_no_file(campaign_file, tmp_pa
     assert code == 2
     one_line_error(err, f"smpid-mujoco: error: {says}")
     assert not os.path.exists(tmp_path / "out" / "tuned.toml")
+
+
+def test_a_tuning_on_a_dask_cluster_is_the_same_tuning(campaign_file, tuned, tmp_path):
+    # a local cluster of two worker processes: each candidate of a generation a task, finished in any order,
+    # put back in the candidates' order — the same evaluations, tuned values, report and tuned.toml
+    remote = tune(campaign_file, FIELDS, BUDGET, tmp_path / "dask", seed=3, quiet=True, engine="dask", workers=2)
+    assert remote.evaluations == tuned.evaluations and remote.tuned == tuned.tuned
+    for name in ("report.md", "tuned.toml", "evaluations.jsonl"):
+        assert (tmp_path / "dask" / name).read_text() == (tuned.out / name).read_text(), name
 
 
 def test_a_directory_of_another_tuning_is_refused(campaign_file, tuned):

@@ -28,6 +28,7 @@ scenario — a stopped bench resumes each tuning where it stood), ``judged/<task
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -54,6 +55,7 @@ DEFAULT_BUDGET = 3000  # closed-loop runs per tuning (the cap)
 DEFAULT_HELD_OUT_CASES = 16  # per model
 # per model, the final column's: each identified model's MuJoCo form is serial (6-12 s a run of 30-40 s here)
 DEFAULT_MUJOCO_CASES = 2
+ENGINES = ("local", "dask")  # where the tunings run: a pool of worker processes here, or a Dask cluster
 
 # the criteria per tuned configuration on its held-out runs (pooled over the models): name -> (unit, doc)
 CRITERIA = {
@@ -199,6 +201,24 @@ def default_controllers(task: str) -> tuple[list[str], dict[str, str]]:
     return kept, left
 
 
+def seen_by_workers(client, path: Path) -> None:
+    """That every worker of ``client``'s cluster reads ``path`` as this process does (the bench's
+    directory on a file system they share), else an InputError naming the first that does not."""
+    path = path.resolve()
+    here = path.read_bytes()
+    for worker, there in client.run(_read_or_none, str(path)).items():
+        if there != here:
+            raise InputError("--address", f"the Dask worker {worker} does not see {path.parent} as this machine "
+                             "does: bench --engine dask needs DIR on a file system its workers share")  # fmt: skip
+
+
+def _read_or_none(path: str) -> bytes | None:
+    try:
+        return Path(path).read_bytes()
+    except OSError:
+        return None
+
+
 def bench(
     out: str | os.PathLike,
     controllers: list[str] | None = None,
@@ -210,12 +230,18 @@ def bench(
     quiet: bool = False,
     workers: int | None = None,
     mujoco_cases: int = DEFAULT_MUJOCO_CASES,
+    engine: str = "local",
+    address: str | None = None,
 ) -> dict:
     """Run the protocol of the module docstring into ``out`` (resuming what is there) and write the
     leaderboard; returns {task: {controller: [each seed's record]}}. ``controllers`` None: every built-in
     controller that runs as lanes (those left out are said, with why, before it starts). ``workers``:
     tunings at once, each in a worker process (default: one per core; 1: in this process, one after
-    another) — the same table. ``mujoco_cases``: the final column's draws per model (0: no column)."""
+    another) — the same table. ``mujoco_cases``: the final column's draws per model (0: no column).
+    ``engine`` "dask": each tuning and each MuJoCo judging a task of a Dask cluster — the scheduler at
+    ``address``, whose workers must see ``out`` at the same path (a shared file system: each tuning writes
+    its own directory there, as here), or without one a local cluster of ``workers`` processes — the same
+    table."""
     from ..campaign.sweep import versions
     from ..campaign.tune import check_asked
 
@@ -238,8 +264,18 @@ def bench(
     ):
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise InputError(name, f"must be a whole number >= {low}; got {v!r}")
+    if engine not in ENGINES:
+        raise InputError("--engine", f"must be one of {', '.join(ENGINES)}; got {engine!r}")
+    if address is not None and engine != "dask":
+        raise InputError("--address", "is a Dask scheduler's: give it with --engine dask")
+    if address is not None:
+        from ..campaign.engines import check_address
+
+        address = check_address(address)
     spaces = {k: fields_of(k) for k in controllers}  # every name resolves and declares a space, before any run
     out = Path(out)
+    if engine == "dask":  # a worker's working directory is its own
+        out = out.resolve()
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"{out} is not a directory")
     asked = {"controllers": controllers, "tasks": tasks, "seeds": seeds, "budget": budget,
@@ -285,13 +321,23 @@ def bench(
         bar = tqdm(total=total, initial=done, unit="job", desc="bench (tunings, then MuJoCo)")
 
     def run(jobs: list) -> Iterator[tuple]:
+        if client is not None:
+            from ..campaign.engines import dask_calls
+
+            return dask_calls(jobs, key="bench", client=client)
         if workers == 1 or len(jobs) <= 1:
             return ((key, function(*args)) for key, function, args in jobs)
         from ..campaign.engines import _pool
 
         return _pool(jobs, workers)
 
+    client, cluster = None, contextlib.ExitStack()
     try:
+        if engine == "dask" and (calls or rejudge > sum(map(len, mujoco.values()))):  # (a cluster if work is left)
+            from ..campaign.engines import dask_client
+
+            client = cluster.enter_context(dask_client(workers, address))
+            seen_by_workers(client, out / "bench.json")
         for (t, k, s), record in run(calls):
             results[t][k][s] = record
             if bar is not None:
@@ -315,6 +361,7 @@ def bench(
             part.unlink(missing_ok=True)
         raise
     finally:
+        cluster.close()
         if bar is not None:
             bar.close()
     from .leaderboard import figure, leaderboard

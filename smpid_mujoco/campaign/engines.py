@@ -19,10 +19,12 @@ The rows are the same on every engine: a run depends only on (campaign, run inde
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import os
 import signal
+import uuid
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -126,8 +128,20 @@ def dask(
     address: str | None = None,
     **_,
 ):
+    # a task is a shard of whole batches: its runs go as lanes where they can (run_rows(batch=True))
+    calls = [(j, run_shard, (campaign, j, True)) for j in shards]
+    for _j, (j, rows) in dask_calls(calls, workers, address, key="shard"):
+        progress(len(rows))
+        yield j, rows
+
+
+@contextlib.contextmanager
+def dask_client(workers: int | None = None, address: str | None = None):
+    """A Client of the scheduler at ``address``, or (``address`` None) of a local cluster started for it — one
+    worker process per core (or ``workers``), one thread each, on 127.0.0.1 — closed, and the local cluster
+    stopped, on leaving, whatever happens."""
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, LocalCluster
     except ImportError:
         raise InputError(
             "--engine", "dask needs the dask extra: pip install 'smpid-mujoco[campaign]' (dask[distributed])"
@@ -149,17 +163,27 @@ def dask(
     else:
         client = connect(address)
     try:
-        # a task is a shard of whole batches: its runs go as lanes where they can (run_rows(batch=True))
-        futures = [client.submit(run_shard, campaign, j, True, pure=False, key=f"shard-{j}") for j in shards]
-        for fut in as_completed(futures):
-            j, rows = fut.result()
-            progress(len(rows))
-            yield j, rows
-            fut.release()
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def dask_calls(calls: list[tuple], workers: int | None = None, address: str | None = None, key: str = "call",
+               client=None) -> Iterator[tuple]:  # fmt: skip
+    """Each (key, function, args) call as a task of a Dask cluster (``client``'s, else dask_client's);
+    (key, result) as each finishes, as _pool yields them."""
+    from distributed import as_completed
+
+    with contextlib.nullcontext(client) if client is not None else dask_client(workers, address) as c:
+        futures = {}
+        for i, (k, function, args) in enumerate(calls):
+            futures[c.submit(function, *args, pure=False, key=f"{key}-{i}-{uuid.uuid4().hex[:8]}")] = k
+        for fut in as_completed(list(futures)):
+            result = fut.result()
+            yield futures.pop(fut), result
+            fut.release()
 
 
 CONNECT_SECONDS = 30.0  # a scheduler that has not answered by then is not one

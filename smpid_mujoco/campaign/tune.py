@@ -33,6 +33,7 @@ the training draws and on fresh draws of the held-out seed).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -166,6 +167,7 @@ def evaluate(campaign: Campaign | list[Campaign], values: list[dict]) -> list[tu
 
 
 AX = ("yaw", "pitch")
+TUNE_ENGINES = ("local", "dask")  # where the candidates' runs go: this process, or a Dask cluster
 
 
 def run_iae(row: dict, duration: float) -> float:
@@ -235,6 +237,9 @@ def tune(
     cases: int | None = None,
     start: bool = True,
     plateau: tuple[float, int, int] | None = None,
+    engine: str = "local",
+    address: str | None = None,
+    workers: int | None = None,
 ) -> TuneResult:
     """Tune ``fields`` of ``campaign`` (and of the ``also`` campaigns, their runs pooled with its) with at
     most ``budget`` runs (module docstring) into ``out``. Everything is checked before the first run: the
@@ -245,12 +250,27 @@ def tune(
     generation's candidates (False: the first generation is the Latin hypercube alone — no privileged
     start, as the bench tunes). ``plateau`` (eps, G, after): from generation ``after`` on, stop once the
     best objective so far has improved by less than eps over the last G generations (else the budget is
-    the cap); TuneResult.stopped says which."""
+    the cap); TuneResult.stopped says which. ``engine`` "local": each candidate's runs one batch of lanes in
+    this process; "dask": a generation's candidates as tasks of a Dask cluster (the scheduler at
+    ``address``, or a local cluster of ``workers`` processes), each one batch of lanes on a worker — the
+    same evaluations, so the same tuning (a candidate's runs depend on it and the draws alone)."""
     from scipy.optimize import differential_evolution
 
     from .sweep import resolved, versions
 
     budget, seed = _whole(budget, "--budget"), _whole(seed, "--seed")
+    if engine not in TUNE_ENGINES:
+        raise InputError("--engine", f"must be one of {', '.join(TUNE_ENGINES)}; got {engine!r}")
+    if engine != "dask" and (address is not None or workers is not None):
+        raise InputError("--address" if address is not None else "--workers", "is the Dask cluster's: give it "
+                         "with --engine dask")  # fmt: skip
+    workers = _whole(workers, "--workers", none=True)
+    if workers is not None and workers < 1:
+        raise InputError("--workers", f"must be a whole number >= 1; got {workers}")
+    if address is not None:
+        from .engines import check_address
+
+        address = check_address(address)
     held_out_seed = _whole(held_out_seed, "--held-out-seed", none=True)
     if not isinstance(out, str | os.PathLike):
         raise InputError("--out", f"must be a directory path; got {type(out).__name__}")
@@ -336,15 +356,18 @@ def tune(
     try:
         check_asked(out / "tune.json", asked)
         known = _read_log(log)
-        return _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation,
-                     generations, known, reserved, differential_evolution, start, plateau)  # fmt: skip
+        from .engines import dask_client
+
+        with dask_client(workers, address) if engine == "dask" else contextlib.nullcontext() as client:
+            return _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation,
+                         generations, known, reserved, differential_evolution, start, plateau, client)  # fmt: skip
     finally:
         for r in reserved.values():
             r.discard()
 
 
 def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation, generations,
-          known, reserved, differential_evolution, start=True, plateau=None) -> TuneResult:  # fmt: skip
+          known, reserved, differential_evolution, start=True, plateau=None, client=None) -> TuneResult:  # fmt: skip
     log = out / "evaluations.jsonl"
     d = len(fields)
 
@@ -368,9 +391,16 @@ def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, run
                 todo.setdefault(k, c)  # (two candidates rounded to one integer: evaluated once)
         fresh = {}
         # one candidate at a time: its runs are one batch, the bar moves per candidate (a whole generation as
-        # one batch is no faster: 0.94x, scripts/bench_benchmark.py — the lanes' cost is per lane-step)
-        for k, c in todo.items():
-            fresh[k] = evaluate(pooled, [c])[0]
+        # one batch is no faster: 0.94x, scripts/bench_benchmark.py — the lanes' cost is per lane-step); on
+        # a Dask cluster each candidate is a task, the generation's at once
+        if client is not None:
+            from .engines import dask_calls
+
+            done = dask_calls([(k, evaluate, (pooled, [c])) for k, c in todo.items()], key="tune", client=client)
+        else:
+            done = ((k, evaluate(pooled, [c])) for k, c in todo.items())
+        for k, scores_of_one in done:
+            fresh[k] = scores_of_one[0]
             if bar is not None:
                 bar.update(runs)
         scores = []
