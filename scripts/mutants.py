@@ -1109,6 +1109,13 @@ MUTANTS = [
         "test_standard_controllers",
     ),
     (
+        M + "campaign/engines.py",
+        'futures[c.submit(function, *args, pure=False, key=f"{key}-{i}-{uuid.uuid4().hex[:8]}")] = k',
+        'futures[c.submit(function, *args, pure=False, key=f"{key}-{i}-{uuid.uuid4().hex[:8]}")] = calls[-1 - i][0]',
+        "Dask: each task's result handed back under another call's key",
+        "test_tune",
+    ),
+    (
         M + "registry.py",
         '        if head in ("kind", "options", "model") or rest in read or head in read:',
         "        if True:",
