@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 LOCK   ?= constraints.txt
 PIN    := $(if $(LOCK),-c $(LOCK))
 
-.PHONY: demo test paper conditions study fair-study lab-rotor fit-coverage estimators bench bench-short bench-tasks lint mutants lock clean
+.PHONY: demo test paper conditions study fair-study lab-rotor fit-coverage estimators bench bench-short bench-tasks optimizers lint mutants lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -74,6 +74,12 @@ bench: $(VENV)/.installed-test
 # tuning, two training draws per model, one MuJoCo draw per model) — 42.7 min here
 bench-short: $(VENV)/.installed-test
 	$(BIN)/smpid-mujoco bench --budget 900 --cases 2 --mujoco-cases 1 --out results/bench
+
+# The optimiser comparison of docs/bench.md ("The optimiser"): differential evolution against CMA-ES on every task
+# for three controllers, 1,500 runs a tuning, three seeds, each from no start — about 2 h here, printed as its table
+optimizers: $(VENV)/.installed-test
+	$(BIN)/python scripts/optimizer_comparison.py --tasks steps,tracking,disturbance,slow-regulation \
+		--controllers pid,smpid,super-twisting --budget 1500 --seeds 3
 
 # The benchmark's tasks as campaign files (campaigns/bench/), written from smpid_mujoco/bench/tasks.py
 bench-tasks: $(VENV)/.installed-test

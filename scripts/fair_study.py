@@ -83,7 +83,10 @@ def _job(job: tuple) -> tuple:
     grid = {k: v for k, v in full.grid.items() if k != "controller.kind"}  # the variant sets the controller
     base = dataclasses.replace(full, grid=grid, fixed={**full.fixed, **sets})
     train = dataclasses.replace(base, cases=max(1, train_cases // points))
-    r = tune(train, fields, budget, work / f"{campaign_file.stem}-{name}", seed=0, quiet=True)
+    # differential evolution: the optimiser results/study/fair.md was made with (tune's default is now
+    # CMA-ES, the bench's: docs/bench.md)
+    r = tune(train, fields, budget, work / f"{campaign_file.stem}-{name}", seed=0, quiet=True,
+             optimizer="differential-evolution")  # fmt: skip
     fresh = dataclasses.replace(base, cases=max(1, cases // points), seed=full.seed + 1)
     judged = [_judge(fresh, {f.name: f.base for f in r.fields}), _judge(fresh, r.tuned)]
     labels = [str(p.get("plant.model", "")) for p in fresh.grid_points]

@@ -70,6 +70,11 @@ VARIANTS = {
 UNCERTAIN_CASES, UNCERTAIN_SEED = 24, 3100  # the +-20 % draws the tunings see (the judged ones: seed 4000)
 
 
+# the optimiser results/lab_rotor/ and scenarios/lab_rotor.toml were made with (tune's default is now CMA-ES,
+# the bench's: docs/bench.md)
+OPTIMIZER = "differential-evolution"
+
+
 def uncertain_training(tuning: Campaign) -> Campaign:
     """The tuning's scenario on the standard plant under campaigns/lab_rotor.toml's ±20 % draws of its
     parameters (its [vary] of params.*; the tuning's own draws of pose and noise), UNCERTAIN_CASES of them
@@ -118,14 +123,19 @@ def _tune_variant(job):
     sets, fields = VARIANTS[name]
     t0 = time.perf_counter()
     tuning = dataclasses.replace(base, fixed={**base.fixed, **sets})
+
+    def run():
+        return tune(tuning, fields, budget, out / name, seed=0, quiet=True, also=(uncertain_training(tuning),),
+                    optimizer=OPTIMIZER)  # fmt: skip
+
     try:
-        r = tune(tuning, fields, budget, out / name, seed=0, quiet=True, also=(uncertain_training(tuning),))
+        r = run()
     except InputError as exc:  # the directory is a tuning by other code, of another base or another budget
         if exc.field != "--out" or "holds another tuning" not in exc.message:
             raise
         print(f"{name}: {exc.message.split(';')[0]}: tuned afresh", flush=True)
         shutil.rmtree(out / name)  # the script's own output
-        r = tune(tuning, fields, budget, out / name, seed=0, quiet=True, also=(uncertain_training(tuning),))
+        r = run()
     print(f"{name}: tuned in {time.perf_counter() - t0:.0f} s", flush=True)
     return r
 

@@ -1116,6 +1116,20 @@ MUTANTS = [
         "test_tune",
     ),
     (
+        M + "campaign/tune.py",
+        "opt.tell([(x, float(v)) for x, v in zip(xs, scores)])",
+        "opt.tell([(x, -float(v)) for x, v in zip(xs, scores)])",
+        "tune: CMA-ES told the objectives with their sign flipped (it climbs)",
+        "test_tune",
+    ),
+    (
+        M + "campaign/tune.py",
+        'search = _cma_es if optimizer == "cma-es" else _differential_evolution',
+        "search = _cma_es",
+        "tune: --optimizer differential-evolution runs CMA-ES",
+        "test_tune",
+    ),
+    (
         M + "registry.py",
         '        if head in ("kind", "options", "model") or rest in read or head in read:',
         "        if True:",

@@ -71,6 +71,14 @@ def _scenario_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def where(command: argparse.ArgumentParser, engine: str, workers: str, default: str | None = "local") -> None:
+    """The options saying where a command's runs go (sweep, tune, bench): ``--engine`` (its help ``engine``),
+    ``--workers N`` (``workers``) and a Dask scheduler's ``--address``."""
+    command.add_argument("--engine", default=default, help=engine)
+    command.add_argument("--workers", type=int, metavar="N", help=workers)
+    command.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog=PROG, description="The sliding-mode self-tuning PID of the paper on a Twin Rotor MIMO System, headless."
@@ -186,14 +194,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="the campaign file, or a shipped one by name: robustness, published-models",
     )
     w.add_argument("--out", required=True, metavar="DIR", help="the directory of its results (resumed if it exists)")
-    w.add_argument(
-        "--engine",
+    where(
+        w,
+        "batch (lanes in lockstep: the default where the runs are lanes and numba is installed), local (a process "
+        "per core: the default otherwise), serial, dask",
+        "worker processes (default: one per core)",
         default=None,
-        help="batch (lanes in lockstep: the default where the runs are lanes and numba is installed), local (a "
-        "process per core: the default otherwise), serial, dask",
     )
-    w.add_argument("--workers", type=int, metavar="N", help="worker processes (default: one per core)")
-    w.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
     w.add_argument(
         "--cases", type=int, metavar="N", help="draws per grid point in place of the campaign's (a quick try)"
     )
@@ -222,13 +229,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     t.add_argument("--cases", type=int, metavar="N", help="draws per grid point of every campaign (a quick try)")
     t.add_argument(
-        "--engine",
-        default="local",
-        help="local (each candidate's runs one batch of lanes, in this process: the default) or dask (a "
-        "generation's candidates as tasks of a Dask cluster): the same tuning",
+        "--optimizer",
+        default="cma-es",
+        help="cma-es (the default: CMA-ES, the cmaes package) or differential-evolution (scipy's)",
     )
-    t.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
-    t.add_argument("--workers", type=int, metavar="N", help="with --engine dask and no --address: its local workers")
+    where(
+        t,
+        "local (each candidate's runs one batch of lanes, in this process: the default) or dask (a generation's "
+        "candidates as tasks of a Dask cluster): the same tuning",
+        "with --engine dask and no --address: its local workers",
+    )
     t.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
 
     b = sub.add_parser("bench", help="every controller tuned by one protocol on the benchmark's tasks: a leaderboard")
@@ -248,15 +258,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", required=True, metavar="DIR", help="leaderboard.md, leaderboard.png, every tuning (resumed)"
     )
     b.add_argument(
-        "--workers", type=int, metavar="N", help="tunings at once, one per worker process (default: one per core)"
+        "--optimizer", default="cma-es", help="every tuning's: cma-es (the default) or differential-evolution"
     )
-    b.add_argument(
-        "--engine",
-        default="local",
-        help="local (the tunings on a pool of worker processes here: the default) or dask (each tuning a task of "
-        "a Dask cluster whose workers share DIR's file system): the same table",
+    where(
+        b,
+        "local (the tunings on a pool of worker processes here: the default) or dask (each tuning a task of a Dask "
+        "cluster whose workers share DIR's file system): the same table",
+        "tunings at once, one per worker process (default: one per core)",
     )
-    b.add_argument("--address", metavar="tcp://HOST:8786", help="with --engine dask: an existing Dask scheduler")
     b.add_argument(
         "--mujoco-cases",
         type=int,
@@ -683,15 +692,11 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_tune(args) -> int:
-    try:
-        import scipy  # noqa: F401 - the optimiser
+    from .campaign.tune import tune
 
-        from .campaign.tune import tune
-    except ImportError:
-        raise InputError("tune", "needs scipy: pip install 'smpid-mujoco[campaign]'") from None
     r = tune(args.campaign, args.fields, args.budget, args.out, seed=args.seed, held_out_seed=args.held_out_seed,
              quiet=args.quiet, also=tuple(args.also), cases=args.cases, engine=args.engine, address=args.address,
-             workers=args.workers)  # fmt: skip
+             workers=args.workers, optimizer=args.optimizer)  # fmt: skip
     if not args.quiet:
         for name, (success, _) in (("training", r.training["tuned"]), ("held-out", r.held_out["tuned"])):
             base = (r.training if name == "training" else r.held_out)["base"][0]
@@ -702,12 +707,7 @@ def cmd_tune(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    try:
-        import scipy  # noqa: F401 - the optimiser
-
-        from .bench import DEFAULT_BUDGET, DEFAULT_HELD_OUT_CASES, DEFAULT_MUJOCO_CASES, bench
-    except ImportError:
-        raise InputError("bench", "needs scipy: pip install 'smpid-mujoco[campaign]'") from None
+    from .bench import DEFAULT_BUDGET, DEFAULT_HELD_OUT_CASES, DEFAULT_MUJOCO_CASES, bench
 
     def names(text):
         return None if text is None else [n.strip() for n in text.split(",") if n.strip()]
@@ -717,7 +717,7 @@ def cmd_bench(args) -> int:
           held_out_cases=DEFAULT_HELD_OUT_CASES if args.held_out_cases is None else args.held_out_cases,
           cases=args.cases, quiet=args.quiet, workers=args.workers,
           mujoco_cases=DEFAULT_MUJOCO_CASES if args.mujoco_cases is None else args.mujoco_cases,
-          engine=args.engine, address=args.address)  # fmt: skip
+          engine=args.engine, address=args.address, optimizer=args.optimizer)  # fmt: skip
     if not args.quiet:
         print(f"results in {args.out}: leaderboard.md, leaderboard.png, tunings/, judged/")
     return 0

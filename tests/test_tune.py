@@ -4,11 +4,12 @@ own (a sweep of tuned.toml's values gives the same rate), tuned.toml loadable, b
 import json
 import os
 
+import numpy as np
 import pytest
 from conftest import one_line_error, run_cli
 
 from smpid_mujoco.campaign import load_campaign, sweep
-from smpid_mujoco.campaign.tune import tune, tuned_values
+from smpid_mujoco.campaign.tune import OPTIMIZERS, _cma_es, _differential_evolution, tune, tuned_values
 from smpid_mujoco.scenarios import load
 
 pytest.importorskip("scipy")
@@ -96,6 +97,7 @@ def test_the_reported_success_is_the_campaigns_own_on_both_draws(campaign_file, 
         (["--fields", "controller.pitch.lam", "--budget", "10"], "--budget: = 10 runs is fewer than two generations"),
         (["--fields", "controller.pitch.lam", "--held-out-seed", "11"], "--held-out-seed: must differ"),
         (["--fields", "controller.pitch.lam", "--engine", "lanes"], "--engine: must be one of local, dask; got"),
+        (["--fields", "controller.pitch.lam", "--optimizer", "nelder-mead"], "--optimizer: must be one of cma-es, "),
         (["--fields", "controller.pitch.lam", "--address", "tcp://127.0.0.1:1"], "--address: is the Dask cluster"),
         (["--fields", "controller.pitch.lam", "--engine", "dask", "--address", "x"], "--address: must be a Dask"),
         (["--fields", "controller.pitch.lam", "--engine", "dask", "--workers", "0"], "--workers: must be a whole"),
@@ -169,3 +171,43 @@ def test_the_tuned_values_are_the_best_success_then_the_lowest_cost(tuned):
     tied = [e for e in tuned.evaluations if e["success"] == best]
     assert len({e["cost"] for e in tied}) > 1  # a tie with different costs: the test can tell
     assert tuned.tuned == min(tied, key=lambda e: e["cost"])["values"]
+
+
+@pytest.mark.parametrize("search", [_cma_es, _differential_evolution], ids=OPTIMIZERS)
+def test_each_optimiser_finds_a_known_minimum_inside_the_cube(search):
+    """Each search as tune drives it — a (d, n) array of candidates a call, the unit cube — on a quadratic
+    whose minimum (one coordinate on the cube's face) is known: it gets there, never leaves the cube, takes
+    the start as its first candidate, and stops where ``stop`` says."""
+    c = np.array([0.2, 0.7, 1.0])
+    seen = []
+
+    def f(U):
+        seen.append(U.T.copy())
+        return ((U.T - c) ** 2 @ np.array([1.0, 4.0, 9.0])).ravel()
+
+    ran = search(f, 3, 9, 60, 5, [0.5, 0.5, 0.5], lambda best: False)
+    every = np.concatenate(seen)
+    assert ran == 60 and len(seen) == 60 and all(len(x) == 9 for x in seen)
+    assert every.min() >= 0.0 and every.max() <= 1.0
+    assert list(every[0]) == [0.5, 0.5, 0.5]
+    best = every[np.argmin(f(every.T))]
+    assert np.allclose(best, c, atol=0.01), best
+    calls = []
+    ran = search(f, 3, 9, 60, 5, None, lambda best: len(calls.append(best) or calls) == 4)  # stop at the 4th
+    assert ran == 5 and np.all(np.diff(calls) <= 0.0)  # called after each generation past the first, best so far
+
+
+def test_the_optimiser_is_part_of_what_a_tuning_is(campaign_file, tuned, tmp_path):
+    """Differential evolution through tune: its own candidates (the base values first, then a Latin
+    hypercube), the same budget, reproducible; a CMA-ES tuning's directory is not resumed by it."""
+    de = tune(campaign_file, FIELDS, BUDGET, tmp_path / "de", seed=3, quiet=True, optimizer="differential-evolution")
+    assert len(de.evaluations) == len(tuned.evaluations) == BUDGET // 4
+    assert de.evaluations[0] == tuned.evaluations[0]  # both begin with the base values
+    assert [e["values"] for e in de.evaluations[1:]] != [e["values"] for e in tuned.evaluations[1:]]
+    assert "differential evolution, 6 candidates × 2 generations" in (tmp_path / "de" / "report.md").read_text()
+    assert "CMA-ES, 6 candidates × 2 generations" in (tuned.out / "report.md").read_text()
+    again = tune(campaign_file, FIELDS, BUDGET, tmp_path / "de", seed=3, quiet=True, optimizer="differential-evolution")
+    assert again.evaluations == de.evaluations
+    code, _, err = run_cli("tune", str(campaign_file), "--fields", FIELDS, "--budget", str(BUDGET), "--out",
+                           str(tuned.out), "--seed", "3", "--optimizer", "differential-evolution")  # fmt: skip
+    assert code == 2 and "holds another tuning (optimizer differ" in err

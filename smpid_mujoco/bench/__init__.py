@@ -4,9 +4,11 @@ fresh draws by several criteria, into a leaderboard (docs/bench.md).
 The protocol, the same for every controller (fair by construction):
 
 - each controller is tuned over its own declared settings (``tuning`` of its class: field -> bounds) with
-  the same budget of closed-loop runs, from no start: the first generation is a Latin hypercube over the
-  bounds alone, for every controller (no controller's defaults are among the candidates);
-- the optimiser is scipy's differential evolution (campaign/tune.py), run with ``seeds`` seeds (0, 1, ...),
+  the same budget of closed-loop runs, from no start: CMA-ES's search begins at the centre of the bounds
+  (each field in its own scale, a log one where the bounds span more than a decade), for every controller
+  (no controller's defaults are among the candidates);
+- the optimiser is tune's CMA-ES (campaign/tune.py; ``optimizer`` "differential-evolution" for scipy's,
+  whose first generation is then a Latin hypercube over the bounds), run with ``seeds`` seeds (0, 1, ...),
   each a tuning of its own, the spread over seeds reported;
 - a tuning stops on the plateau rule — after the first PLATEAU_AFTER of its budget, the best objective so
   far improved by less than PLATEAU_EPS over the last PLATEAU_GENERATIONS generations — or at the budget
@@ -169,7 +171,7 @@ def rejudge_on_mujoco(out: Path, task: str, kind: str, seed: int, values: dict, 
 
 
 def tune_and_judge(out: Path, task: str, kind: str, seed: int, fields: str, budget: int, cases: int | None,
-                   held_out_cases: int) -> dict:  # fmt: skip
+                   held_out_cases: int, optimizer: str = "cma-es") -> dict:  # fmt: skip
     """One tuning of the protocol (module docstring) into out/tunings/..., judged on the held-out draws;
     its record, written to out/judged/... (a pool worker's task)."""
     from ..campaign.tune import tune
@@ -177,7 +179,8 @@ def tune_and_judge(out: Path, task: str, kind: str, seed: int, fields: str, budg
     pooled = task_campaigns(task, kind, cases)
     r = tune(pooled[0], fields, budget, out / "tunings" / task / slug(kind) / f"seed-{seed}", seed=seed,
              held_out_seed=pooled[0].seed + HELD_OUT_OFFSET, quiet=True, also=tuple(pooled[1:]), start=False,
-             plateau=(PLATEAU_EPS, PLATEAU_GENERATIONS, plateau_after(fields, pooled, budget)))  # fmt: skip
+             plateau=(PLATEAU_EPS, PLATEAU_GENERATIONS, plateau_after(fields, pooled, budget)),
+             optimizer=optimizer)  # fmt: skip
     runs = sum(c.runs for c in pooled)
     curve, best = [], math.inf
     for e in r.evaluations:
@@ -232,6 +235,7 @@ def bench(
     mujoco_cases: int = DEFAULT_MUJOCO_CASES,
     engine: str = "local",
     address: str | None = None,
+    optimizer: str = "cma-es",
 ) -> dict:
     """Run the protocol of the module docstring into ``out`` (resuming what is there) and write the
     leaderboard; returns {task: {controller: [each seed's record]}}. ``controllers`` None: every built-in
@@ -241,9 +245,9 @@ def bench(
     ``engine`` "dask": each tuning and each MuJoCo judging a task of a Dask cluster — the scheduler at
     ``address``, whose workers must see ``out`` at the same path (a shared file system: each tuning writes
     its own directory there, as here), or without one a local cluster of ``workers`` processes — the same
-    table."""
+    table. ``optimizer``: every tuning's (campaign.tune.OPTIMIZERS)."""
     from ..campaign.sweep import versions
-    from ..campaign.tune import check_asked
+    from ..campaign.tune import OPTIMIZERS, check_asked
 
     tasks = list(TASKS) if tasks is None else list(tasks)
     for t in tasks:
@@ -264,6 +268,8 @@ def bench(
     ):
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise InputError(name, f"must be a whole number >= {low}; got {v!r}")
+    if optimizer not in OPTIMIZERS:
+        raise InputError("--optimizer", f"must be one of {', '.join(OPTIMIZERS)}; got {optimizer!r}")
     if engine not in ENGINES:
         raise InputError("--engine", f"must be one of {', '.join(ENGINES)}; got {engine!r}")
     if address is not None and engine != "dask":
@@ -280,7 +286,8 @@ def bench(
         raise InputError("--out", f"{out} is not a directory")
     asked = {"controllers": controllers, "tasks": tasks, "seeds": seeds, "budget": budget,
              "held_out_cases": held_out_cases, "cases": cases, "mujoco_cases": mujoco_cases, "tuning": spaces,
-             "plateau": [PLATEAU_EPS, PLATEAU_GENERATIONS, PLATEAU_AFTER], "versions": versions()}  # fmt: skip
+             "plateau": [PLATEAU_EPS, PLATEAU_GENERATIONS, PLATEAU_AFTER], "optimizer": optimizer,
+             "versions": versions()}  # fmt: skip
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -307,7 +314,7 @@ def bench(
                 if path.exists():  # judged by an earlier bench into DIR (the same bench: bench.json)
                     results[t][k][s] = json.loads(path.read_text())
                 else:
-                    args = (out, t, k, s, spaces[k], budget, cases, held_out_cases)
+                    args = (out, t, k, s, spaces[k], budget, cases, held_out_cases, optimizer)
                     calls.append(((t, k, s), tune_and_judge, args))
             if mujoco_cases and judged_path(out, t, k).exists():
                 mujoco[t][k] = json.loads(judged_path(out, t, k).read_text())

@@ -8,8 +8,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ..campaign.tune import OPTIMIZERS
 from . import CRITERIA, HIGHER_IS_BETTER, PLATEAU_AFTER, PLATEAU_EPS, PLATEAU_GENERATIONS
 from .tasks import TASKS, campaigns
+
+# how each optimiser begins without a start (campaign/tune.py)
+START = {
+    "cma-es": "the search begins at the bounds' centre",
+    "differential-evolution": "a Latin-hypercube first generation",
+}
 
 
 def value(judged: dict, criterion: str) -> float:
@@ -49,14 +56,15 @@ def leaderboard(results: dict, asked: dict, mujoco: dict | None = None) -> str:
     """The leaderboard's markdown; ``mujoco``: {task: {controller: its MuJoCo record}} (bench.rejudge_on_mujoco)
     for the final column, none without it."""
     seeds = asked["seeds"]
+    optimizer = asked.get("optimizer", "differential-evolution")  # (a bench.json from before it was recorded)
     cases = asked.get("mujoco_cases", 0) if mujoco else 0
     training = asked.get("cases") or campaigns(next(iter(results)))[0].cases
     lines = [
         "# Leaderboard",
         "",
         f"Every controller tuned by one protocol (smpid_mujoco/bench, docs/bench.md): over its own declared "
-        f"settings, from no start (a Latin-hypercube first generation), by differential evolution with "
-        f"{seeds} seed{'s' if seeds > 1 else ''}, at most {asked['budget']} closed-loop runs per tuning, "
+        f"settings, from no start ({START[optimizer]}), by {OPTIMIZERS[optimizer]} with {seeds} "
+        f"seed{'s' if seeds > 1 else ''}, at most {asked['budget']} closed-loop runs per tuning, "
         f"stopped once the best objective improved by less than {PLATEAU_EPS:g} over {PLATEAU_GENERATIONS} "
         f"generations (from {PLATEAU_AFTER:.0%} of the budget on); trained on {training} training draws per "
         f"model, judged on {asked['held_out_cases']} fresh draws per model (the three published models, analytic "

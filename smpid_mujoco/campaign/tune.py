@@ -2,13 +2,19 @@
 scenario chosen to maximise its success rate (then to lower its error integral), every evaluation the
 campaign's runs as one batch of lanes, and the result reported on draws it was not tuned on.
 
-The optimiser is scipy's differential evolution (R. Storn, K. Price, "Differential evolution — a simple and
-efficient heuristic for global optimization over continuous spaces", J. Global Optimization 11, 1997):
-derivative-free, for the piecewise-constant success rate a gradient cannot see; a whole generation is one
-call (``vectorized``), each candidate's runs one batch of lanes (a generation as one batch is no faster:
-the lanes cost per lane-step). Fields
-whose bounds span more than a decade are searched on a log scale. Seeded (``--seed``): the same command
-gives the same candidates and the same result.
+The optimiser (``--optimizer``) is CMA-ES by default (N. Hansen, "The CMA evolution strategy: a
+tutorial", arXiv:1604.00772, 2016; the ``cmaes`` package's ``CMA`` with box bounds), or scipy's
+differential evolution (R. Storn, K. Price, "Differential evolution — a simple and efficient heuristic for
+global optimization over continuous spaces", J. Global Optimization 11, 1997): both derivative-free, for
+the piecewise-constant success rate a gradient cannot see, both drawing a whole generation of candidates at
+a time, each candidate's runs one batch of lanes (a generation as one batch is no faster: the lanes cost per
+lane-step). CMA-ES is the default because it reached as low or lower a training objective on the same
+budget in 10 of the 12 task × controller pairs measured (docs/bench.md, scripts/optimizer_comparison.py).
+The search is in the unit cube of the fields' ranges; fields whose bounds span more than a decade are
+searched on a log scale. CMA-ES starts at the cube's centre (or at the base values: ``start``) with a step
+of :data:`CMA_SIGMA` of each range; differential evolution's first generation is a Latin hypercube (with the
+base values one of its candidates: ``start``). Seeded (``--seed``): the same command gives the same
+candidates and the same result.
 
 The objective of a candidate, minimised: (1 - success rate) + c / (1 + c) / (runs + 1), with c the mean
 over the runs of both axes' integral of |error| (IAE; a run that diverges counts pi rad from then to its
@@ -168,6 +174,10 @@ def evaluate(campaign: Campaign | list[Campaign], values: list[dict]) -> list[tu
 
 AX = ("yaw", "pitch")
 TUNE_ENGINES = ("local", "dask")  # where the candidates' runs go: this process, or a Dask cluster
+OPTIMIZERS = {"cma-es": "CMA-ES", "differential-evolution": "differential evolution"}  # --optimizer: its name
+# CMA-ES's first step, a share of each field's range in the unit cube: Hansen's tutorial advises a quarter
+# to a third of the domain for a first search; the value scripts/optimizer_comparison.py measured
+CMA_SIGMA = 0.3
 
 
 def run_iae(row: dict, duration: float) -> float:
@@ -240,6 +250,7 @@ def tune(
     engine: str = "local",
     address: str | None = None,
     workers: int | None = None,
+    optimizer: str = "cma-es",
 ) -> TuneResult:
     """Tune ``fields`` of ``campaign`` (and of the ``also`` campaigns, their runs pooled with its) with at
     most ``budget`` runs (module docstring) into ``out``. Everything is checked before the first run: the
@@ -253,12 +264,18 @@ def tune(
     the cap); TuneResult.stopped says which. ``engine`` "local": each candidate's runs one batch of lanes in
     this process; "dask": a generation's candidates as tasks of a Dask cluster (the scheduler at
     ``address``, or a local cluster of ``workers`` processes), each one batch of lanes on a worker — the
-    same evaluations, so the same tuning (a candidate's runs depend on it and the draws alone)."""
-    from scipy.optimize import differential_evolution
-
+    same evaluations, so the same tuning (a candidate's runs depend on it and the draws alone).
+    ``optimizer``: "cma-es" or "differential-evolution" (module docstring)."""
     from .sweep import resolved, versions
 
     budget, seed = _whole(budget, "--budget"), _whole(seed, "--seed")
+    if optimizer not in OPTIMIZERS:
+        raise InputError("--optimizer", f"must be one of {', '.join(OPTIMIZERS)}; got {optimizer!r}")
+    try:
+        __import__("cmaes" if optimizer == "cma-es" else "scipy.optimize")
+    except ImportError as exc:
+        raise InputError("--optimizer", f"{OPTIMIZERS[optimizer]} needs {exc.name}: pip install "
+                         "'smpid-mujoco[campaign]'") from None  # fmt: skip
     if engine not in TUNE_ENGINES:
         raise InputError("--engine", f"must be one of {', '.join(TUNE_ENGINES)}; got {engine!r}")
     if engine != "dask" and (address is not None or workers is not None):
@@ -341,7 +358,7 @@ def tune(
     reserved = {name: Output(out / name, "--out") for name in ("tuned.toml", "report.md")}  # checked now
     asked = {"campaign": campaign.to_toml_dict(), "fields": [dataclasses.asdict(f) for f in fields],
              "budget": budget, "seed": seed, "held_out_seed": held_out_seed,
-             "base_scenario": records[0]["base_scenario"], "versions": versions()}  # fmt: skip
+             "base_scenario": records[0]["base_scenario"], "versions": versions(), "optimizer": optimizer}  # fmt: skip
     if others:  # (absent without: an earlier tuning's directory still resumes)
         asked["also"] = [c.to_toml_dict() for c in others]
         asked["also_base_scenarios"] = [r["base_scenario"] for r in records[1:]]
@@ -360,14 +377,14 @@ def tune(
 
         with dask_client(workers, address) if engine == "dask" else contextlib.nullcontext() as client:
             return _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation,
-                         generations, known, reserved, differential_evolution, start, plateau, client)  # fmt: skip
+                         generations, known, reserved, optimizer, start, plateau, client)  # fmt: skip
     finally:
         for r in reserved.values():
             r.discard()
 
 
 def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, runs, per_generation, generations,
-          known, reserved, differential_evolution, start=True, plateau=None, client=None) -> TuneResult:  # fmt: skip
+          known, reserved, optimizer, start=True, plateau=None, client=None) -> TuneResult:  # fmt: skip
     log = out / "evaluations.jsonl"
     d = len(fields)
 
@@ -426,22 +443,19 @@ def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, run
     # values are then never worse than the base on the training draws
     inside = all(fl.low <= fl.base <= fl.high for fl in fields)
     x0 = [fl.unit(fl.base) for fl in fields] if inside and start else None
-    best: list[float] = []  # the best objective so far after each generation
+    best: list[float] = []  # the best objective so far after each generation past the first
 
-    def generation_done(intermediate_result) -> bool:
-        best.append(float(intermediate_result.fun))
+    def stop(best_so_far: float) -> bool:
+        best.append(best_so_far)
         return plateau is not None and len(best) >= plateau[2] and plateaued(best, plateau[0], plateau[1])
 
     try:
-        result = differential_evolution(
-            f, [(0.0, 1.0)] * d, popsize=max(1, per_generation // d), maxiter=generations - 1, rng=seed,
-            vectorized=True, updating="deferred", polish=False, tol=0.0, init="latinhypercube", x0=x0,
-            callback=generation_done,
-        )  # fmt: skip
+        search = _cma_es if optimizer == "cma-es" else _differential_evolution
+        ran = search(f, d, per_generation, generations, seed, x0, stop)
     finally:
         if bar is not None:
             bar.close()
-    stopped = "plateau" if plateau is not None and result.nit < generations - 1 else "cap"
+    stopped = "plateau" if ran < generations else "cap"
     tuned = best_of(evaluations)  # the best evaluated (DE's own best is among them)
     base_values = {fl.name: fl.base for fl in fields}
     fresh_draws = [dataclasses.replace(c, seed=c.seed + held_out_seed - campaign.seed) for c in pooled]
@@ -449,8 +463,44 @@ def _tune(campaign, pooled, fields, budget, out, seed, held_out_seed, quiet, run
     held_out = dict(zip(("base", "tuned"), evaluate(fresh_draws, [base_values, tuned])))
     reserved["tuned.toml"].write_text(_tuned_toml(campaign, tuned))
     res = TuneResult(fields, tuned, evaluations, training, held_out, out, stopped)
-    reserved["report.md"].write_text(report(res, pooled, held_out_seed, per_generation, result.nit))
+    reserved["report.md"].write_text(report(res, pooled, held_out_seed, per_generation, ran, optimizer))
     return res
+
+
+def _differential_evolution(f, d, per_generation, generations, seed, x0, stop) -> int:
+    """scipy's differential evolution over the unit cube: ``f`` maps a (d, n) array of candidates to their n
+    objectives, a generation a call; ``stop(best so far)`` after each generation past the first says whether
+    to stop there. The generations run."""
+    from scipy.optimize import differential_evolution
+
+    result = differential_evolution(
+        f, [(0.0, 1.0)] * d, popsize=max(1, per_generation // d), maxiter=generations - 1, rng=seed,
+        vectorized=True, updating="deferred", polish=False, tol=0.0, init="latinhypercube", x0=x0,
+        callback=lambda intermediate_result: stop(float(intermediate_result.fun)),
+    )  # fmt: skip
+    return result.nit + 1
+
+
+def _cma_es(f, d, per_generation, generations, seed, x0, stop) -> int:
+    """CMA-ES (``cmaes.CMA``, bounded to the unit cube) as :func:`_differential_evolution` is called: the mean
+    starts at the cube's centre, or at ``x0`` (then the first generation's first candidate is ``x0`` itself:
+    the mean, so that telling it biases nothing); per_generation candidates a generation."""
+    from cmaes import CMA
+
+    mean = np.full(d, 0.5) if x0 is None else np.array(x0, dtype=float)
+    opt = CMA(mean=mean.copy(), sigma=CMA_SIGMA, bounds=np.array([[0.0, 1.0]] * d), seed=seed,
+              population_size=per_generation)  # fmt: skip
+    best = math.inf
+    for g in range(generations):
+        xs = [opt.ask() for _ in range(per_generation)]
+        if g == 0 and x0 is not None:
+            xs[0] = mean
+        scores = f(np.array(xs).T)
+        opt.tell([(x, float(v)) for x, v in zip(xs, scores)])
+        best = min(best, float(np.min(scores)))
+        if g > 0 and stop(best):
+            return g + 1
+    return generations
 
 
 def plateaued(best: list[float], eps: float, last: int) -> bool:
@@ -535,7 +585,8 @@ def _tuned_toml(campaign: Campaign, tuned: dict) -> str:
     return head + dict_to_toml(data)
 
 
-def report(r: TuneResult, pooled: list[Campaign], held_out_seed: int, per_generation: int, generations: int) -> str:
+def report(r: TuneResult, pooled: list[Campaign], held_out_seed: int, per_generation: int, generations: int,
+           optimizer: str) -> str:  # fmt: skip
     campaign, runs = pooled[0], sum(c.runs for c in pooled)
     also = "".join(f", with campaign {c.name}'s {c.runs} runs (seed {c.seed}) pooled" for c in pooled[1:])
 
@@ -546,8 +597,8 @@ def report(r: TuneResult, pooled: list[Campaign], held_out_seed: int, per_genera
         f"# Tuning of campaign {campaign.name}",
         "",
         f"Base scenario `{campaign.base if isinstance(campaign.base, str) else campaign.base.name}`, {runs} runs "
-        f"per evaluation (seed {campaign.seed}{also}); differential evolution, {per_generation} candidates × "
-        f"{generations + 1} generations = {len(r.evaluations)} evaluations, {len(r.evaluations) * runs} runs"
+        f"per evaluation (seed {campaign.seed}{also}); {OPTIMIZERS[optimizer]}, {per_generation} candidates × "
+        f"{generations} generations = {len(r.evaluations)} evaluations, {len(r.evaluations) * runs} runs"
         + (" (stopped on the plateau rule)." if r.stopped == "plateau" else "."),
         "",
         "| field | base | tuned | bounds |",
