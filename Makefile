@@ -66,12 +66,12 @@ lab-rotor: $(VENV)/.installed-test
 	$(BIN)/python scripts/lab_rotor.py --out results/lab_rotor
 
 # The benchmark (docs/bench.md): every built-in controller that runs as lanes, tuned by one protocol on every
-# task, three seeds, as shipped (3000 runs a tuning) — about 2.3 h on this 2-core machine: results/bench-full/
+# task, three seeds, as shipped (3000 runs a tuning) — about 2.2 h on this 2-core machine: results/bench-full/
 bench: $(VENV)/.installed-test
 	$(BIN)/smpid-mujoco bench --out results/bench-full
 
 # The benchmark that results/bench/ holds and the docs quote: the same protocol on a smaller budget (900 runs a
-# tuning, two training draws per model, one MuJoCo draw per model) — 42.7 min here
+# tuning, two training draws per model, one MuJoCo draw per model) — 41.5 min here
 bench-short: $(VENV)/.installed-test
 	$(BIN)/smpid-mujoco bench --budget 900 --cases 2 --mujoco-cases 1 --out results/bench
 

@@ -129,7 +129,7 @@ def test_the_plateau_rule_stops_the_first_generation_it_holds(tmp_path):
     objectives = [e["objective"] for e in r.evaluations]
     assert len(objectives) % per_generation == 0
     best = [min(objectives[: per_generation * (g + 1)]) for g in range(len(objectives) // per_generation)]
-    # best[0]: the first generation; the rule looks at the generations after it (DE's iterations)
+    # best[0]: the first generation; the rule looks at the generations after it
     from smpid_mujoco.campaign.tune import plateaued
 
     held = [g for g in range(1 + last, len(best)) if plateaued(best[1 : g + 1], eps, last)]
@@ -181,11 +181,15 @@ def test_bench_takes_a_users_controller_by_name_resumes_to_the_same_table_and_po
     assert r.returncode == 2 and "holds another bench (seeds differ" in r.stderr, r.stderr
     # on a real Dask scheduler and two workers (separate processes that import the user's file by their
     # PYTHONPATH, and see DIR), without the MuJoCo column, whose runs the first bench checked: the same
-    # judged records, and so the same table (tests/test_bench_results.py: the table is a function of them)
+    # judged records, and so the same table (tests/test_bench_results.py: the table is a function of them).
+    # DIR given relative to the bench's working directory, the workers started in another: they write
+    # where the bench reads, not under their own
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(tmp_path)])}
-    with dask_cluster(2, env=env) as address:
-        r = bench_cli(tmp_path, tmp_path / "dask", "--engine", "dask", "--address", address, "--mujoco-cases", "0")
+    (tmp_path / "workers").mkdir()
+    with dask_cluster(2, env=env, cwd=tmp_path / "workers") as address:
+        r = bench_cli(tmp_path, Path("dask"), "--engine", "dask", "--address", address, "--mujoco-cases", "0")
     assert r.returncode == 0, r.stderr[-2000:]
+    assert not list((tmp_path / "workers").iterdir())
     for kind in ("pid", "pd_gravity_PDGravity"):
         path = Path("judged") / "steps" / kind / "seed-0.json"
         assert (tmp_path / "dask" / path).read_text() == (out / path).read_text()

@@ -112,7 +112,9 @@ def verdicts(results: dict, mujoco: dict) -> list[str]:
     ranked = overall(results)
     out = []
     best_mean = ranked[0][1]
-    out.append("Ranked by the mean held-out success over the four tasks: "
+    tied = any(f"{x[1]:.1f}" == f"{y[1]:.1f}" for x, y in zip(ranked, ranked[1:]))
+    out.append("Ranked by the mean held-out success over the four tasks"
+               + (" (equal means ordered by the mean rank by IAE)" if tied else "") + ": "
                + ", ".join(f"`{k}` {m:.1f} %" for k, m, _ in ranked)
                + (" — none reaches half of the runs." if best_mean < 50 else "."))  # fmt: skip
     tops = []
@@ -131,12 +133,17 @@ def verdicts(results: dict, mujoco: dict) -> list[str]:
             out.append(f"{what} is told apart from it on no task: on each, the two medians' 95 % intervals "
                        f"(48 runs) overlap ({pairs}).")  # fmt: skip
         else:
-            out.append(f"{what} differs from it beyond the intervals on {', '.join(told)} ({pairs}).")
+            higher, lower = (join([t for t in told if (rate(results[t][a]) > rate(results[t][b])) is side])
+                             for side in (True, False))  # fmt: skip
+            ways = " and ".join(w for w in (higher and f"higher than it on {higher}",
+                                            lower and f"lower than it on {lower}") if w)  # fmt: skip
+            out.append(f"{what} is {ways} beyond the two medians' 95 % intervals (48 runs), and told apart on no "
+                       f"other task ({pairs}).")  # fmt: skip
     zero = [t for t in tasks if all(j["held_out"]["success"] == 0 for j in results[t]["lqi"])]
     led = [t for t in tasks if spread(results[t]["lqi"], "success")[0]
            == max(spread(results[t][k], "success")[0] for k in results[t])]  # fmt: skip
     held = f" and holds no {' or '.join(zero)} run on any seed." if zero else "."
-    out.append(f"LQI (a linear design on the believed model) has the highest median on {' and '.join(led)}{held}")
+    out.append(f"LQI (a linear design on the believed model) has the highest median on {join(led) or 'no task'}{held}")
     widest = max(((spread(results[t][k], "success"), k, t) for t in tasks for k in results[t]),
                  key=lambda x: x[0][2] - x[0][1])  # fmt: skip
     (_, lo, hi), k, t = widest
@@ -156,15 +163,27 @@ def verdicts(results: dict, mujoco: dict) -> list[str]:
                f"({100 * m_won / m_runs:.0f} %; one fresh draw per model and task) against "
                f"{100 * a_won / a_runs:.0f} % on the analytic forms' held-out draws; three runs a cell are too "
                "few to rank by.")  # fmt: skip
+
     # the paragraph that sums them up, worded by the same tests
-    neither = not any(apart(results[t]["smpid"], results[t][b]) for t in tasks for b in ("pid", "fixed-gains"))
+    def better(b: str) -> list[str]:  # the tasks on which smpid is told apart from b, and higher
+        return [t for t in tasks if apart(results[t]["smpid"], results[t][b])
+                and rate(results[t]["smpid"]) > rate(results[t][b])]  # fmt: skip
+
+    worse = [t for t in tasks if apart(results[t]["smpid"], results[t]["pid"])
+             and rate(results[t]["smpid"]) < rate(results[t]["pid"])]  # fmt: skip
     standard = {"super-twisting", "lqi"} == {ranked[0][0], ranked[1][0]}
-    if neither and standard:
+    if not better("pid") and not better("fixed-gains") and standard:
         out.append("So, of the paper's claims: on these tasks, by a protocol that tunes every controller alike, "
-                   "the self-tuning sliding-mode PID is not shown better than a PID, nor than the same law with "
-                   "its gains frozen; the field's standard laws (super-twisting, LQI) have the two highest "
-                   "means.")  # fmt: skip
+                   "the self-tuning sliding-mode PID is not shown better than a PID"
+                   + (f" (it is worse on {join(worse)})" if worse else "")
+                   + ", nor than the same law with its gains frozen; the field's standard laws (super-twisting, "
+                   "LQI) have the two highest means.")  # fmt: skip
     return out
+
+
+def join(names: list[str]) -> str:
+    """a, b and c."""
+    return ", ".join(names[:-1]) + (" and " if len(names) > 1 else "") + (names[-1] if names else "")
 
 
 def test_the_docs_quote_the_benchmark_as_it_is():
