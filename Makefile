@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 LOCK   ?= constraints.txt
 PIN    := $(if $(LOCK),-c $(LOCK))
 
-.PHONY: demo test paper conditions study fair-study lab-rotor fit-coverage estimators bench bench-short bench-tasks optimizers lint mutants lock clean
+.PHONY: demo test paper conditions study fair-study lab-rotor fit-coverage estimators bench bench-short bench-short-de bench-tasks optimizers lint mutants lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -75,8 +75,14 @@ bench: $(VENV)/.installed-test
 bench-short: $(VENV)/.installed-test
 	$(BIN)/smpid-mujoco bench --budget 900 --cases 2 --mujoco-cases 1 --out results/bench
 
+# The same benchmark with scipy's differential evolution in place of CMA-ES (docs/bench.md, "The optimiser"):
+# results/bench-de/ — about 43 min here
+bench-short-de: $(VENV)/.installed-test
+	$(BIN)/smpid-mujoco bench --budget 900 --cases 2 --mujoco-cases 1 --optimizer differential-evolution \
+		--out results/bench-de
+
 # The optimiser comparison of docs/bench.md ("The optimiser"): differential evolution against CMA-ES on every task
-# for three controllers, 1,500 runs a tuning, three seeds, each from no start — about 2 h here, printed as its table
+# for three controllers, 1,500 runs a tuning, three seeds, each from no start — about 2 h here (estimated), printed
 optimizers: $(VENV)/.installed-test
 	$(BIN)/python scripts/optimizer_comparison.py --tasks steps,tracking,disturbance,slow-regulation \
 		--controllers pid,smpid,super-twisting --budget 1500 --seeds 3

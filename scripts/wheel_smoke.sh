@@ -23,6 +23,9 @@ test -s sweep/cases.parquet && test -s sweep/summary.md && test -s sweep/worst.r
 # fit needs the fit extra (scipy, mujoco[sysid]); without it: one line, exit 2
 if "$work/venv/bin/smpid-mujoco" fit --inputs u.csv --measured u.csv --params I1 --out f.toml 2> fit.txt; then exit 1; fi
 grep -q "needs the fit extra" fit.txt
+# tune's optimiser is the campaign extra's (cmaes): without it, one line, exit 2, nothing made
+rc=0; "$work/venv/bin/smpid-mujoco" tune sweep.toml --fields controller.pitch.lam=10:60 --budget 100 --out t 2> tune.txt || rc=$?
+test "$rc" -eq 2 && grep -q "needs cmaes: pip install 'smpid-mujoco\[campaign\]'" tune.txt && test "$(wc -l < tune.txt)" -eq 1 && test ! -e t
 "$work/venv/bin/python" -c "
 import smpid_mujoco as sm
 tr = sm.simulate(sm.load_scenario('paper', overrides={'run.duration': 0.5}))
@@ -30,6 +33,6 @@ assert len(tr) == 500 and tr.diverged is None, tr.diverged
 assert sm.load_campaign('robustness').runs == 3000  # the README's studies ship with the package, by name
 "
 "$work/venv/bin/rerun" rrd verify run.rrd > /dev/null 2>&1
-test "$(ls -A)" = "$(printf 'compare.txt\nexcite.txt\nfit.txt\nlab.txt\nmodels.txt\nrun.npz\nrun.rrd\nsimulate.txt\nsweep\nsweep.toml\nsweep.txt\ntrms_rotor.txt\nu.csv')"
+test "$(ls -A)" = "$(printf 'compare.txt\nexcite.txt\nfit.txt\nlab.txt\nmodels.txt\nrun.npz\nrun.rrd\nsimulate.txt\nsweep\nsweep.toml\nsweep.txt\ntrms_rotor.txt\ntune.txt\nu.csv')"
 head -n 1 simulate.txt
 echo "wheel smoke test: passed (installed from $(basename "$work"/dist/*.whl), ran from an empty directory)"

@@ -16,21 +16,24 @@ from smpid_mujoco.campaign.report import wilson
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "results" / "bench"
+OUT_DE = ROOT / "results" / "bench-de"  # make bench-short-de: the same bench by differential evolution
 
 
-def records() -> tuple[dict, dict, dict]:
+def records(out: Path = OUT) -> tuple[dict, dict, dict]:
     """(bench.json, {task: {controller: each seed's record}}, {task: {controller: its MuJoCo record}})."""
-    asked = json.loads((OUT / "bench.json").read_text())
-    results = {t: {k: [json.loads(judged_path(OUT, t, k, s).read_text()) for s in range(asked["seeds"])]
+    asked = json.loads((out / "bench.json").read_text())
+    results = {t: {k: [json.loads(judged_path(out, t, k, s).read_text()) for s in range(asked["seeds"])]
                    for k in asked["controllers"]} for t in asked["tasks"]}  # fmt: skip
-    mujoco = {t: {k: json.loads(judged_path(OUT, t, k).read_text()) for k in asked["controllers"]}
+    mujoco = {t: {k: json.loads(judged_path(out, t, k).read_text()) for k in asked["controllers"]}
               for t in asked["tasks"]}  # fmt: skip
     return asked, results, mujoco
 
 
-def test_the_leaderboard_is_the_codes_over_its_records():
-    asked, results, mujoco = records()
-    assert (OUT / "leaderboard.md").read_text() == leaderboard(results, asked, mujoco)
+@pytest.mark.parametrize("out, optimizer", [(OUT, "cma-es"), (OUT_DE, "differential-evolution")])
+def test_the_leaderboard_is_the_codes_over_its_records(out, optimizer):
+    asked, results, mujoco = records(out)
+    assert asked["optimizer"] == optimizer
+    assert (out / "leaderboard.md").read_text() == leaderboard(results, asked, mujoco)
     assert asked["seeds"] >= 3 and asked["mujoco_cases"] >= 1  # the protocol's floor: three seeds
     for by_controller in results.values():
         for judged in by_controller.values():
@@ -195,4 +198,41 @@ def test_the_docs_quote_the_benchmark_as_it_is():
     start = lines.index(table[0])
     assert lines[start : start + len(table)] == table
     for sentence in verdicts(results, mujoco):
+        assert sentence in docs, sentence
+
+
+def optimiser_sentences(cma: dict, de: dict, de_mujoco: dict) -> list[str]:
+    """docs/bench.md's sentences on the two optimisers at the benchmark's scale: results/bench (CMA-ES)
+    against results/bench-de (differential evolution), the same tasks, controllers, seeds and budget."""
+    import statistics
+
+    from smpid_mujoco.bench.leaderboard import spread
+
+    pairs = [(t, k) for t in cma for k in cma[t]]
+
+    def final(judged: list[dict]) -> float:  # the median over the seeds of the best training objective
+        return statistics.median(j["best_objective"][-1] for j in judged)
+
+    lower = sum(final(cma[t][k]) < final(de[t][k]) for t, k in pairs)
+    higher = sum(final(cma[t][k]) > final(de[t][k]) for t, k in pairs)
+    held = [(spread(cma[t][k], "success")[0], spread(de[t][k], "success")[0]) for t, k in pairs]
+    up, down = sum(a > b for a, b in held), sum(a < b for a, b in held)
+    mean_c, mean_d = (statistics.mean(x[i] for x in held) for i in (0, 1))
+    summary = [s for s in verdicts(de, de_mujoco) if s.startswith("So, of the paper's claims")]
+    return [
+        f"At the benchmark's own scale — `make bench-short` (CMA-ES) against `make bench-short-de` "
+        f"(`results/bench-de/`, differential evolution), the same {len(pairs)} task × controller pairs, three "
+        f"seeds each, 900 runs a tuning on two training draws per model — CMA-ES's median best training "
+        f"objective is lower in {lower} of the {len(pairs)} pairs and higher in {higher}; its median held-out "
+        f"success is higher in {up}, lower in {down} and equal in {len(pairs) - up - down}, {mean_c:.1f} % "
+        f"against {mean_d:.1f} % averaged over the pairs.",
+        "With differential evolution, the rules that word docs/campaigns.md's summary give: "
+        + (f"“{summary[0]}”" if summary else "no summary (its conditions do not hold)."),
+    ]
+
+
+def test_the_docs_quote_the_optimisers_at_the_benchmarks_scale():
+    docs = " ".join((ROOT / "docs" / "bench.md").read_text().split())
+    _, de, de_mujoco = records(OUT_DE)
+    for sentence in optimiser_sentences(records(OUT)[1], de, de_mujoco):
         assert sentence in docs, sentence
