@@ -76,7 +76,7 @@ bench-short: $(VENV)/.installed-test
 	$(BIN)/smpid-mujoco bench --budget 900 --cases 2 --mujoco-cases 1 --out results/bench
 
 # The same benchmark with scipy's differential evolution in place of CMA-ES (docs/bench.md, "The optimiser"):
-# results/bench-de/ — about 43 min here
+# results/bench-de/ — 46.4 min here (measured, the machine busy)
 bench-short-de: $(VENV)/.installed-test
 	$(BIN)/smpid-mujoco bench --budget 900 --cases 2 --mujoco-cases 1 --optimizer differential-evolution \
 		--out results/bench-de
