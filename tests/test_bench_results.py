@@ -106,12 +106,18 @@ def pct(judged: list[dict]) -> str:
     return f"{100 * k / n:.0f}"
 
 
+WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 6: "six", 9: "nine"}
+
+
 def verdicts(results: dict, mujoco: dict) -> list[str]:
     """docs/campaigns.md's sentences on the benchmark, each computed from the records and worded by what
     they show (asserted here: a sentence's wording is chosen by the same numbers it quotes)."""
     from smpid_mujoco.bench.leaderboard import overall, spread
 
     tasks = list(results)
+    first = results[tasks[0]]
+    runs = next(iter(first.values()))[0]["held_out"]["runs"]  # a task's held-out runs
+    seeds = len(next(iter(first.values())))
     ranked = overall(results)
     out = []
     best_mean = ranked[0][1]
@@ -134,14 +140,14 @@ def verdicts(results: dict, mujoco: dict) -> list[str]:
         pairs = ", ".join(f"{t} {pct(results[t][a])} against {pct(results[t][b])} %" for t in tasks)
         if not told:
             out.append(f"{what} is told apart from it on no task: on each, the two medians' 95 % intervals "
-                       f"(48 runs) overlap ({pairs}).")  # fmt: skip
+                       f"({runs} runs) overlap ({pairs}).")  # fmt: skip
         else:
             higher, lower = (join([t for t in told if (rate(results[t][a]) > rate(results[t][b])) is side])
                              for side in (True, False))  # fmt: skip
             ways = " and ".join(w for w in (higher and f"higher than it on {higher}",
                                             lower and f"lower than it on {lower}") if w)  # fmt: skip
-            out.append(f"{what} is {ways} beyond the two medians' 95 % intervals (48 runs), and told apart on no "
-                       f"other task ({pairs}).")  # fmt: skip
+            out.append(f"{what} is {ways} beyond the two medians' 95 % intervals ({runs} runs), and told apart on "
+                       f"no other task ({pairs}).")  # fmt: skip
     zero = [t for t in tasks if all(j["held_out"]["success"] == 0 for j in results[t]["lqi"])]
     led = [t for t in tasks if spread(results[t]["lqi"], "success")[0]
            == max(spread(results[t][k], "success")[0] for k in results[t])]  # fmt: skip
@@ -150,7 +156,9 @@ def verdicts(results: dict, mujoco: dict) -> list[str]:
     widest = max(((spread(results[t][k], "success"), k, t) for t in tasks for k in results[t]),
                  key=lambda x: x[0][2] - x[0][1])  # fmt: skip
     (_, lo, hi), k, t = widest
-    out.append(f"The seeds matter: the widest spread over the three seeds is `{k}` on {t}, {lo:.0f}–{hi:.0f} %.")
+    out.append(
+        f"The seeds matter: the widest spread over the {WORDS[seeds]} seeds is `{k}` on {t}, {lo:.0f}–{hi:.0f} %."
+    )
     all_runs = [j for t in tasks for k in results[t] for j in results[t][k]]
     capped = sum(j["stopped"] == "cap" for j in all_runs)
     out.append(f"Of the {len(all_runs)} tunings, {capped} ran to the cap: the figures are what this budget "
@@ -162,10 +170,12 @@ def verdicts(results: dict, mujoco: dict) -> list[str]:
     a_won = sum(results[t][k][mujoco[t][k]["seed"]]["held_out"]["success"]
                 * results[t][k][mujoco[t][k]["seed"]]["held_out"]["runs"] / 100
                 for t in tasks for k in mujoco[t])  # fmt: skip
+    cell_runs = next(iter(mujoco[tasks[0]].values()))["held_out"]["runs"]  # a task's MuJoCo runs
+    draws = cell_runs // len(MODEL_NAMES)
     out.append(f"On the MuJoCo forms the same seeds' tuned values succeed in {m_won:.0f} of {m_runs} runs "
-               f"({100 * m_won / m_runs:.0f} %; one fresh draw per model and task) against "
-               f"{100 * a_won / a_runs:.0f} % on the analytic forms' held-out draws; three runs a cell are too "
-               "few to rank by.")  # fmt: skip
+               f"({100 * m_won / m_runs:.0f} %; {WORDS[draws]} fresh draw{'s' if draws > 1 else ''} per model and "
+               f"task) against {100 * a_won / a_runs:.0f} % on the analytic forms' held-out draws; "
+               f"{WORDS[cell_runs]} runs a cell are too few to rank by.")  # fmt: skip
 
     # the paragraph that sums them up, worded by the same tests
     def better(b: str) -> list[str]:  # the tasks on which smpid is told apart from b, and higher
