@@ -38,7 +38,10 @@ import numpy as np
 from numba import njit
 
 from smpid_mujoco.engines import batch
+from smpid_mujoco.engines.batch_kernel import MOTORS
 from smpid_mujoco.kernels import standard, step
+from smpid_mujoco.kernels.actuation import ROW as ACTUATION_ROW
+from smpid_mujoco.kernels.conditions import SENSORS
 from smpid_mujoco.kernels.identified import NAMES as identified_names
 from smpid_mujoco.kernels.law import LAW, start
 from smpid_mujoco.scenarios import load
@@ -133,7 +136,7 @@ def _stores(start: int, name: str, n: int) -> str:
 PLANT, LAW_X, ACT = 7, 10, 4
 STATE = PLANT + 2 * LAW_X + ACT
 PP, LL, RR = STATE, STATE + len(standard.PARAMS), STATE + len(standard.PARAMS) + 2 * len(LAW)
-QQ = RR + 30
+QQ = RR + len(ACTUATION_ROW)
 ROWS = QQ + 2
 BODY = f"""
             c = ({_tuple(LL, len(LAW))}, {_tuple(LL + len(LAW), len(LAW))})
@@ -141,7 +144,7 @@ BODY = f"""
             a_s = {_tuple(PLANT + 2 * LAW_X, ACT)}
             x = {_tuple(0, PLANT)}
             pp = {_tuple(PP, len(standard.PARAMS))}
-            row = {_tuple(RR, 30)}
+            row = {_tuple(RR, len(ACTUATION_ROW))}
             ref_yaw, ref_pitch = (A[{QQ} * W + i], 0.0, 0.0), (A[{QQ + 1} * W + i], 0.0, 0.0)
             out = control(c, x_law, ref_yaw, ref_pitch, False, sensors, zero2, zero3, zero3, 0, K0, m0, e0, row,
                           a_s, dt, 0, line, 0, dist, step * dt, zero2, (x[2], x[0], x[3], x[1]), motors, zero2)
@@ -214,7 +217,7 @@ def main() -> None:
     args = ap.parse_args()
     blocks = [block(args.seconds, seed) for seed in range(args.blocks)]
     run = blocks[0][1]
-    fixed = (np.zeros(16), np.zeros(5), np.zeros(9), np.zeros(0), np.zeros(1))
+    fixed = (np.zeros(len(SENSORS)), np.zeros(len(MOTORS)), np.zeros(9), np.zeros(0), np.zeros(1))  # unread
     lane_steps = run[0] * W * args.blocks
     print(f"trms-rotor, {args.blocks} blocks of {W} lanes of {args.seconds:g} s, medians of {args.repeat}:")
     print(
